@@ -61,7 +61,7 @@ struct ScalarLocation {
 
 /// Calls f(row offset from the first node, row weight) for the support^(D-1) x-rows of one particle.
 template <class A, class S, int D, class V, class F>
-inline void for_each_particle_row(const ScalarLocation<A, S, D>& l, const V& v, F&& f) {
+PMF_INLINE void for_each_particle_row(const ScalarLocation<A, S, D>& l, const V& v, F&& f) {
     constexpr int s = S::support;
     if constexpr (D == 1) {
         f(std::ptrdiff_t(0), real(1));
@@ -148,7 +148,7 @@ struct BatchLocation {
 
 /// Calls f(row offset, row weight) for the support^(D-1) rows of a lattice batch.
 template <class A, class S, int D, class V, class F>
-inline void for_each_row(const BatchLocation<A, S, D>& l, const V& v, F&& f) {
+PMF_INLINE void for_each_row(const BatchLocation<A, S, D>& l, const V& v, F&& f) {
     constexpr int s = S::support;
     if constexpr (D == 1) {
         f(std::ptrdiff_t(0), Batch<A>(real(1)));
@@ -183,22 +183,20 @@ inline void deposit_scalar(const P2MContext<D>& c, const ScalarLocation<A, S, D>
 
 /// W lattice particles (or the lanes of one group, `mask`): rows formed in registers.
 template <class A, class S, int D>
-inline void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S, D>& l, std::size_t p,
-                            std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask) {
+PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S, D>& l, std::size_t p,
+                                std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask) {
     constexpr int s = S::support;
-    Batch<A> q[max_fields];
     for (int f = 0; f < c.a.ncomp; ++f) {
-        q[f] = Batch<A>::load_unaligned(c.a.values[f] + p);
-        if (mask) q[f] *= *mask;
-    }
-    for_each_row(l, c.a.out, [&](std::ptrdiff_t row, const Batch<A>& wr) {
-        for (int f = 0; f < c.a.ncomp; ++f) {
-            const Batch<A> wq = wr * q[f];
+        Batch<A> q = Batch<A>::load_unaligned(c.a.values[f] + p);
+        if (mask) q *= *mask;
+        real* const out = c.a.out.comp(f) + base;
+        for_each_row(l, c.a.out, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
+            const Batch<A> wq = wr * q;
             Batch<A> v[s];
             for (int k = 0; k < s; ++k) v[k] = l.w[0][k] * wq;
-            simd::scatter_row<s, A, true>(c.a.out.comp(f) + base + row, v);
-        }
-    });
+            simd::scatter_row<s, A, true>(out + row, v);
+        });
+    }
 }
 
 /// Deposits particles [b, e) of one tile (slab ≥ 0) or of an untiled set (slab < 0). Particles that
@@ -291,15 +289,15 @@ inline void gather_scalar(const M2PArgs<D>& a, const ScalarLocation<A, S, D>& l,
 
 /// W lattice particles with first node `base`; out[f] = result (mask == nullptr) or += mask · result.
 template <class A, class S, int D>
-inline void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, std::size_t /*p*/,
-                           std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask,
-                           std::type_identity_t<Batch<A>>* out) {
+PMF_INLINE void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, std::size_t /*p*/,
+                               std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask,
+                               std::type_identity_t<Batch<A>>* out) {
     constexpr int s = S::support;
     for (int f = 0; f < a.ncomp; ++f) {
-        const real* in = a.in.comp(f) + base;
+        const real* const in = a.in.comp(f) + base;
         Batch<A> acc[s];
         for (int k = 0; k < s; ++k) acc[k] = Batch<A>(real(0));
-        for_each_row(l, a.in, [&](std::ptrdiff_t row, const Batch<A>& wr) {
+        for_each_row(l, a.in, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
             for (int k = 0; k < s; ++k) acc[k] = xsimd::fma(wr, Batch<A>::load_unaligned(in + row + k), acc[k]);
         });
         Batch<A> r = l.w[0][0] * acc[0];

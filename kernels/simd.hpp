@@ -12,6 +12,11 @@
 #include <type_traits>
 #include <utility>
 
+/// Forces inlining of the small helpers and lambdas of the inner loops: GCC otherwise keeps a
+/// lattice row's lambda out of line (a call, reloads of every captured pointer, per row).
+#define PMF_INLINE [[gnu::always_inline]] inline
+#define PMF_LAMBDA_INLINE __attribute__((always_inline))
+
 namespace pmf::kernels::simd {
 
 template <Isa I>
@@ -45,8 +50,8 @@ inline constexpr bool real_is_double = std::is_same_v<real, double>;
 
 /// f(std::integral_constant<int, I>{}) for I = 0..N-1, unrolled.
 template <int N, class F>
-inline void static_for(F&& f) {
-    [&]<int... I>(std::integer_sequence<int, I...>) {
+PMF_INLINE void static_for(F&& f) {
+    [&]<int... I>(std::integer_sequence<int, I...>) PMF_LAMBDA_INLINE {
         (f(std::integral_constant<int, I>{}), ...);
     }(std::make_integer_sequence<int, N>{});
 }
@@ -68,7 +73,7 @@ inline real first_lane(const Batch<A>& v) {
 
 /// Lane l ← v[l − R] (zeros enter at the bottom).
 template <int R, class A>
-inline Batch<A> slide_up(const Batch<A>& v) {
+PMF_INLINE Batch<A> slide_up(const Batch<A>& v) {
     constexpr int W = width<A>;
     static_assert(R >= 0 && R < W);
     if constexpr (R == 0) {
@@ -95,7 +100,7 @@ inline Batch<A> slide_up(const Batch<A>& v) {
 
 /// Lane l ← v[W − R + l] for l < R, zeros above: what slide_up<R> pushed out of the top.
 template <int R, class A>
-inline Batch<A> slide_spill(const Batch<A>& v) {
+PMF_INLINE Batch<A> slide_spill(const Batch<A>& v) {
     constexpr int W = width<A>;
     static_assert(R > 0 && R < W);
     if constexpr (is_avx512<A> && real_is_double<A>) {
@@ -120,7 +125,7 @@ inline Batch<A> slide_spill(const Batch<A>& v) {
 
 /// p[0..N) += v[0..N), touching no memory past p + N (N ≤ W, compile time).
 template <int N, class A>
-inline void add_partial(real* p, const Batch<A>& v) {
+PMF_INLINE void add_partial(real* p, const Batch<A>& v) {
     constexpr int W = width<A>;
     static_assert(N > 0 && N <= W);
     if constexpr (N == W) {
@@ -143,7 +148,7 @@ inline void add_partial(real* p, const Batch<A>& v) {
 
 /// Loads p[0..N) into the low lanes, zeros above, reading no memory past p + N.
 template <int N, class A>
-inline Batch<A> load_partial(const real* p) {
+PMF_INLINE Batch<A> load_partial(const real* p) {
     constexpr int W = width<A>;
     static_assert(N > 0 && N <= W);
     if constexpr (N == W) {
@@ -170,7 +175,7 @@ struct RowVector {
     static constexpr int tail = S - (M - 1) * W;
     Batch<A> w[M];
     explicit RowVector(const real* weights) {
-        static_for<M>([&](auto mc) {
+        static_for<M>([&](auto mc) PMF_LAMBDA_INLINE {
             constexpr int m = decltype(mc)::value;
             w[m] = load_partial<m == M - 1 ? tail : W, A>(weights + m * W);
         });
@@ -178,7 +183,7 @@ struct RowVector {
     /// row[0..S) += f · w
     void scatter(real* row, real f) const {
         const Batch<A> fb(f);
-        static_for<M>([&](auto mc) {
+        static_for<M>([&](auto mc) PMF_LAMBDA_INLINE {
             constexpr int m = decltype(mc)::value;
             add_partial<m == M - 1 ? tail : W, A>(row + m * W, w[m] * fb);
         });
@@ -186,7 +191,7 @@ struct RowVector {
     /// acc += f · (w ⊙ row[0..S)), lane-wise (reduce at the end)
     void gather(const real* row, real f, Batch<A>& acc) const {
         const Batch<A> fb(f);
-        static_for<M>([&](auto mc) {
+        static_for<M>([&](auto mc) PMF_LAMBDA_INLINE {
             constexpr int m = decltype(mc)::value;
             acc = xsimd::fma(w[m] * fb, load_partial<m == M - 1 ? tail : W, A>(row + m * W), acc);
         });
@@ -205,11 +210,11 @@ inline constexpr int row_segments_count = (width<A> + S - 1 + width<A> - 1) / wi
 /// The W + S − 1 node contributions of W consecutive sources with S weights each, as M segments of
 /// W nodes: node m of the row receives Σ_{l+k=m} v[k][l] (formed in registers by lane slides).
 template <int S, class A>
-inline void row_segments(const Batch<A> (&v)[S], Batch<A> (&o)[row_segments_count<S, A>]) {
+PMF_INLINE void row_segments(const Batch<A> (&v)[S], Batch<A> (&o)[row_segments_count<S, A>]) {
     constexpr int W = width<A>;
     constexpr int M = row_segments_count<S, A>;
     for (int m = 0; m < M; ++m) o[m] = Batch<A>(real(0));
-    static_for<S>([&](auto kc) {
+    static_for<S>([&](auto kc) PMF_LAMBDA_INLINE {
         constexpr int k = decltype(kc)::value;
         constexpr int q = k / W, r = k % W;
         if constexpr (r == 0) {
@@ -225,12 +230,12 @@ inline void row_segments(const Batch<A> (&v)[S], Batch<A> (&o)[row_segments_coun
 /// per W nodes. With FullTail the last segment is written at full width (adding zeros past node
 /// W+S-2): the caller guarantees that memory is its own.
 template <int S, class A, bool FullTail = false>
-inline void scatter_row(real* base, const Batch<A> (&v)[S]) {
+PMF_INLINE void scatter_row(real* base, const Batch<A> (&v)[S]) {
     constexpr int W = width<A>;
     constexpr int M = row_segments_count<S, A>;
     Batch<A> o[M];
     row_segments<S, A>(v, o);
-    static_for<M - 1>([&](auto mc) {
+    static_for<M - 1>([&](auto mc) PMF_LAMBDA_INLINE {
         constexpr int m = decltype(mc)::value;
         add_partial<W, A>(base + m * W, o[m]);
     });
