@@ -22,12 +22,15 @@ using simd::width;
 template <int D>
 struct Geometry {
     std::array<real, D> lo, inv_h, xmin, xmax;
+    std::array<real, D> period, inv_period; ///< cells of a periodic axis and its inverse; 0, 0 otherwise
     explicit Geometry(const Grid<D>& g) {
         for (int d = 0; d < D; ++d) {
             lo[d] = real(g.lo[d]);
             inv_h[d] = real(1.0 / g.h[d]);
             xmin[d] = real(g.lo[d]);
             xmax[d] = real(g.hi(d));
+            period[d] = g.periodic[d] ? real(g.n[d]) : real(0);
+            inv_period[d] = g.periodic[d] ? real(1.0 / g.n[d]) : real(0);
         }
     }
 };
@@ -110,6 +113,26 @@ struct BatchLocation {
         return o;
     }
 
+    /// Periodic axes: takes lanes that crossed the seam (a lattice particle at node 0 that moved
+    /// below lo wraps to cell n − 1) back by ±n next to their neighbours, relative to lane W/2.
+    /// They then touch ghost nodes, which M2P reads filled and P2M's caller folds, and the batch
+    /// is a lattice (or lattice groups) again. Weights are unchanged (n is an integer). A lane
+    /// moves only to cell −1 or n (a crossing by less than a cell), so its footprint stays inside
+    /// the ghost layers (≥ reach + 1).
+    void unwrap(const Geometry<D>& g) {
+        for (int d = 0; d < D; ++d) {
+            if (g.period[d] == 0) continue;
+            const real ref = cell[d][W / 2] - (d == 0 ? real(W / 2) : real(0));
+            for (int l = 0; l < W; ++l) {
+                const real rel = cell[d][l] - (d == 0 ? real(l) : real(0)) - ref;
+                // Only to cell −1 or n: the footprint then stays inside ghost ≥ reach + 1.
+                const real n = g.period[d], c = cell[d][l];
+                const real k = rel > n / 2 && c == n - 1 ? real(-1) : rel < -n / 2 && c == 0 ? real(1) : real(0);
+                cell[d][l] = c + k * n;
+            }
+        }
+    }
+
     /// Lanes that are a lattice up to a one-cell offset per axis (where the displacement changes
     /// sign inside the batch): splits them into groups of equal offset, each a lattice batch with a
     /// 0/1 lane mask and its own first node. Returns the number of groups, 0 if some offset exceeds
@@ -160,6 +183,20 @@ PMF_INLINE void for_each_row(const BatchLocation<A, S, D>& l, const V& v, F&& f)
     }
 }
 
+/// Prefetches, for a lattice batch whose footprint starts at `first`, the mesh line that the batch
+/// at the same x in the next particle row (y + 1) will touch first: the row one past the footprint
+/// in y, at every z of the footprint. In mesh order that line is otherwise first requested a whole
+/// particle row later, from L3, by up to support^(D-1)·ncomp streams at once (too many for the
+/// hardware prefetcher in 3D).
+template <class S, int D, int Rw, class V>
+PMF_INLINE void prefetch_next_row(const real* first, const V& v) {
+    if constexpr (D >= 2) {
+        constexpr int nz = D == 3 ? S::support : 1;
+        for (int k = 0; k < nz; ++k)
+            __builtin_prefetch(first + S::support * v.stride[1] + (D == 3 ? k * v.stride[D - 1] : 0) + 8, Rw, 3);
+    }
+}
+
 // ---------------------------------------------------------------------------------------------- P2M
 
 template <int D>
@@ -190,6 +227,7 @@ PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S
         Batch<A> q = Batch<A>::load_unaligned(c.a.values[f] + p);
         if (mask) q *= *mask;
         real* const out = c.a.out.comp(f) + base;
+        prefetch_next_row<S, D, 1>(out, c.a.out);
         for_each_row(l, c.a.out, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
             const Batch<A> wq = wr * q;
             Batch<A> v[s];
@@ -221,9 +259,10 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
     };
     std::size_t p = b;
     for (; p + W <= e; p += W) {
-        const BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
+        BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
         typename BatchLocation<A, S, D>::Group g[W];
         int ng = 0;
+        if (l.in_domain && !l.lattice()) l.unwrap(c.geo);
         if (!(l.in_domain && l.slow_axis_within(band_lo, band_hi))) {
             for (int k = 0; k < W; ++k) one(p + k);
         } else if (l.lattice()) {
@@ -295,6 +334,7 @@ PMF_INLINE void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>
     constexpr int s = S::support;
     for (int f = 0; f < a.ncomp; ++f) {
         const real* const in = a.in.comp(f) + base;
+        prefetch_next_row<S, D, 0>(in, a.in);
         Batch<A> acc[s];
         for (int k = 0; k < s; ++k) acc[k] = Batch<A>(real(0));
         for_each_row(l, a.in, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
@@ -323,10 +363,11 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
         };
         std::size_t p = b;
         for (; p + W <= e; p += W) {
-            const BatchLocation<A, S, D> l(geo, a.pos, p);
+            BatchLocation<A, S, D> l(geo, a.pos, p);
             typename BatchLocation<A, S, D>::Group g[W];
             Batch<A> out[max_fields];
             int ng = 0;
+            if (l.in_domain && !l.lattice()) l.unwrap(geo);
             if (!l.in_domain) {
                 for (int k = 0; k < W; ++k) one(p + k);
                 continue;

@@ -23,12 +23,18 @@ Grid<D> test_grid() {
 
 constexpr int ghosts = 6; // reach(Λ8,4) + 1
 
-/// Max |tuned − reference| over the whole ghost-extended field, relative to max |reference|.
+/// Max |tuned − reference| over the field after folding the ghosts (what P2M means: on a periodic
+/// axis the tuned kernel deposits a lattice particle that crossed the seam into the ghosts next to
+/// its neighbours, the reference into the ghosts at the far end), relative to max |reference|.
 template <int D>
 double p2m_relative_error(std::string_view stencil, const test::ParticleCase<D>& c, int ncomp, Isa isa) {
     MeshField<D> ref(c.grid, ncomp, ghosts), got(c.grid, ncomp, ghosts);
     reference::p2m(stencil, c.p2m_args(ref.view(), ncomp));
     p2m(stencil, c.p2m_args(got.view(), ncomp), isa);
+    for (int f = 0; f < ncomp; ++f) {
+        sum_ghosts(ref.view(), f, ghost_rules(c.grid));
+        sum_ghosts(got.view(), f, ghost_rules(c.grid));
+    }
     double err = 0, scale = 0;
     for (int f = 0; f < ncomp; ++f)
         for (std::size_t k = 0; k < ref.storage_size(); ++k) {
@@ -43,8 +49,10 @@ double m2p_relative_error(std::string_view stencil, const test::ParticleCase<D>&
     MeshField<D> f(c.grid, ncomp, ghosts);
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> U(-1, 1);
-    for (int k = 0; k < ncomp; ++k)
+    for (int k = 0; k < ncomp; ++k) {
         for (std::size_t i = 0; i < f.storage_size(); ++i) f.storage(k)[i] = real(U(rng));
+        fill_ghosts(f.view(), k, ghost_rules(c.grid)); // M2P reads ghosts filled
+    }
     std::vector<std::vector<real>> ref, got;
     reference::m2p(stencil, c.m2p_args(f.view(), ncomp, ref));
     m2p(stencil, c.m2p_args(f.view(), ncomp, got), isa);
@@ -98,6 +106,8 @@ TEST(ParticleMesh, StrayParticlesOfATileAreStillDeposited) {
     MeshField<2> ref(g, 1, ghosts), got(g, 1, ghosts);
     reference::p2m("mp4", c.p2m_args(ref.view(), 1, false));
     p2m("mp4", c.p2m_args(got.view(), 1, true));
+    sum_ghosts(ref.view(), 0, ghost_rules(g));
+    sum_ghosts(got.view(), 0, ghost_rules(g));
     EXPECT_LE(test::max_abs_diff(ref, got), 1e-12 * test::max_abs(ref));
 }
 
