@@ -4,6 +4,8 @@
 
 namespace pmf {
 
+double grid_axis_end(double lo, int cells, double h) noexcept { return lo + cells * h; }
+
 std::string_view to_string(Ghost g) noexcept {
     switch (g) {
     case Ghost::periodic: return "periodic";

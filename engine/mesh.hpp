@@ -6,7 +6,10 @@
 //
 // MeshField<D>: `ncomp` components, each a contiguous block of the ghost-extended array, x fastest.
 // MeshView<D> is its trivially copyable view; data points at node (0,…,0) of component 0, so node i of
-// component c is data[c*comp_stride + Σ_d i_d stride_d] for -ghost ≤ i_d < n_d + ghost.
+// component c is data[c*comp_stride + Σ_d i_d stride_d] for -ghost ≤ i_d < n_d + ghost. Rows are
+// padded so that node 0 of every x-row (and of every component) sits on a 64-byte boundary: the
+// x-padding left of the ghosts and right of them (up to the next boundary) is allocated, zero after
+// fill_zero, and never part of the field; the tuned kernels read and write whole aligned vectors.
 #pragma once
 #include "engine/aligned_buffer.hpp"
 #include "engine/config.hpp"
@@ -23,6 +26,12 @@ namespace pmf {
 
 template <int D>
 using Index = std::array<int, D>;
+
+/// lo + cells·h, evaluated in one (baseline-ISA) translation unit for every caller. Inline, the
+/// per-ISA kernel units (built with -mfma and contraction) would fuse it into one FMA and get an
+/// end 1 ulp away from the one drivers clamp particles to; a particle on the wall would then be
+/// "outside" for the kernel.
+double grid_axis_end(double lo, int cells, double h) noexcept;
 
 template <int D>
 struct Grid {
@@ -55,7 +64,7 @@ struct Grid {
     }
 
     int cells(int d) const noexcept { return periodic[d] ? n[d] : n[d] - 1; }
-    double hi(int d) const noexcept { return lo[d] + cells(d) * h[d]; }
+    double hi(int d) const noexcept { return grid_axis_end(lo[d], cells(d), h[d]); }
     double length(int d) const noexcept { return cells(d) * h[d]; }
     double x(int d, int i) const noexcept { return lo[d] + i * h[d]; }
     std::size_t nodes() const noexcept {
@@ -125,18 +134,20 @@ class MeshField {
         m_grid = grid;
         m_ncomp = ncomp;
         m_ghost = ghost;
+        constexpr std::ptrdiff_t a = std::ptrdiff_t(alignment / sizeof(real)); // values per 64 bytes
+        const std::ptrdiff_t left = (ghost + a - 1) / a * a;                   // padding + ghosts
         std::ptrdiff_t s = 1;
         for (int d = 0; d < D; ++d) {
             m_stride[d] = s;
-            s *= grid.n[d] + 2 * ghost;
+            s *= d == 0 ? (left + grid.n[0] + ghost + a - 1) / a * a : grid.n[d] + 2 * ghost;
         }
         // Each component is followed by at least 32 values of padding, so a full-width SIMD access
         // that runs past the last ghost row of a component (the lattice kernels go up to W + 2
         // values beyond a row's footprint) never touches the next component.
-        m_comp_stride = (s + 32 + 7) / 8 * 8;
+        m_comp_stride = (s + 32 + a - 1) / a * a;
         m_buf.reset(std::size_t(m_comp_stride) * ncomp);
-        m_origin = 0;
-        for (int d = 0; d < D; ++d) m_origin += ghost * m_stride[d];
+        m_origin = left;
+        for (int d = 1; d < D; ++d) m_origin += ghost * m_stride[d];
     }
 
     const Grid<D>& grid() const noexcept { return m_grid; }

@@ -8,6 +8,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <cstdint>
 #include <type_traits>
 #include <limits>
 
@@ -326,23 +327,61 @@ inline void gather_scalar(const M2PArgs<D>& a, const ScalarLocation<A, S, D>& l,
     }
 }
 
-/// W lattice particles with first node `base`; out[f] = result (mask == nullptr) or += mask · result.
-template <class A, class S, int D>
-PMF_INLINE void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, std::size_t /*p*/,
-                               std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask,
-                               std::type_identity_t<Batch<A>>* out) {
-    constexpr int s = S::support;
-    for (int f = 0; f < a.ncomp; ++f) {
-        const real* const in = a.in.comp(f) + base;
-        prefetch_next_row<S, D, 0>(in, a.in);
-        Batch<A> acc[s];
-        for (int k = 0; k < s; ++k) acc[k] = Batch<A>(real(0));
+/// Σ over the support^(D−1) rows of wr · (Σ_k w_x,k · row[k + lane]) for one component: the
+/// interpolated values of W lattice particles whose first node is `in`.
+///   Unaligned: four (support) unaligned loads per row, most of them split across cache lines.
+///   Aligned (AVX-512, rows of the view 64-byte aligned, `in` R values past a boundary): the row's
+///   aligned vectors are loaded once and the windows formed by lane alignment (valignq).
+template <class A, class S, int D, int R>
+PMF_INLINE Batch<A> gather_component(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, const real* in) {
+    constexpr int s = S::support, W = width<A>;
+    Batch<A> acc[s];
+    for (int k = 0; k < s; ++k) acc[k] = Batch<A>(real(0));
+    if constexpr (R < 0) {
         for_each_row(l, a.in, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
             for (int k = 0; k < s; ++k) acc[k] = xsimd::fma(wr, Batch<A>::load_unaligned(in + row + k), acc[k]);
         });
-        Batch<A> r = l.w[0][0] * acc[0];
-        for (int k = 1; k < s; ++k) r = xsimd::fma(l.w[0][k], acc[k], r);
-        out[f] = mask ? xsimd::fma(*mask, r, out[f]) : r;
+    } else {
+        constexpr int M = (R + s + W - 2) / W + 1; // aligned vectors under lanes R .. R + s + W − 2
+        const real* const in0 = in - R;
+        for_each_row(l, a.in, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
+            Batch<A> v[M];
+            for (int m = 0; m < M; ++m) v[m] = Batch<A>::load_aligned(in0 + row + m * W);
+            simd::static_for<s>([&](auto kc) PMF_LAMBDA_INLINE {
+                constexpr int k = decltype(kc)::value, q = R + k;
+                if constexpr (q % W == 0) acc[k] = xsimd::fma(wr, v[q / W], acc[k]);
+                else acc[k] = xsimd::fma(wr, simd::window<q % W, A>(v[q / W], v[q / W + 1]), acc[k]);
+            });
+        });
+    }
+    Batch<A> r = l.w[0][0] * acc[0];
+    for (int k = 1; k < s; ++k) r = xsimd::fma(l.w[0][k], acc[k], r);
+    return r;
+}
+
+/// W lattice particles with first node `base`; out[f] = result (mask == nullptr) or += mask · result.
+template <class A, class S, int D>
+PMF_INLINE void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, bool aligned_rows,
+                               std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask,
+                               std::type_identity_t<Batch<A>>* out) {
+    constexpr int W = width<A>;
+    const int r = int(reinterpret_cast<std::uintptr_t>(a.in.data + base) / sizeof(real) % W);
+    for (int f = 0; f < a.ncomp; ++f) {
+        const real* const in = a.in.comp(f) + base;
+        prefetch_next_row<S, D, 0>(in, a.in);
+        Batch<A> res;
+        if constexpr (simd::is_avx512<A>) {
+            if (aligned_rows) {
+                simd::static_for<W>([&](auto rc) PMF_LAMBDA_INLINE {
+                    if (r == decltype(rc)::value) res = gather_component<A, S, D, decltype(rc)::value>(a, l, in);
+                });
+            } else {
+                res = gather_component<A, S, D, -1>(a, l, in);
+            }
+        } else {
+            res = gather_component<A, S, D, -1>(a, l, in);
+        }
+        out[f] = mask ? xsimd::fma(*mask, res, out[f]) : res;
     }
 }
 
@@ -350,6 +389,9 @@ template <class A, class S, int D>
 std::size_t m2p_run(const M2PArgs<D>& a) {
     constexpr int W = width<A>;
     const Geometry<D> geo(a.grid);
+    // Whole rows and components on 64-byte boundaries (MeshField's layout): aligned gathers.
+    bool aligned_rows = a.in.comp_stride % W == 0;
+    for (int d = 1; d < D; ++d) aligned_rows = aligned_rows && a.in.stride[d] % W == 0;
     const std::ptrdiff_t nblocks = std::ptrdiff_t((a.count + block_size - 1) / block_size);
     std::size_t bad = no_particle;
 #pragma omp parallel for schedule(static) reduction(min : bad)
@@ -372,10 +414,10 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
                 for (int k = 0; k < W; ++k) one(p + k);
                 continue;
             } else if (l.lattice()) {
-                gather_lattice(a, l, p, l.first_node(a.in), nullptr, out);
+                gather_lattice(a, l, aligned_rows, l.first_node(a.in), nullptr, out);
             } else if ((ng = l.groups(a.in, g)) > 0) {
                 for (int f = 0; f < a.ncomp; ++f) out[f] = Batch<A>(real(0));
-                for (int k = 0; k < ng; ++k) gather_lattice(a, l, p, g[k].first_node, &g[k].mask, out);
+                for (int k = 0; k < ng; ++k) gather_lattice(a, l, aligned_rows, g[k].first_node, &g[k].mask, out);
             } else {
                 for (int k = 0; k < W; ++k) one(p + k);
                 continue;

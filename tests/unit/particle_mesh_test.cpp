@@ -84,6 +84,19 @@ void compare_all() {
 
 } // namespace
 
+TEST(ParticleMesh, TunedMatchesReferenceOnAWalledLattice) {
+    // Rows of 65 nodes between walls (no periodic axis): the lattice batches sit at every
+    // alignment relative to the 64-byte row boundaries, and reach the wall ghosts.
+    const auto g = Grid<2>::make({64, 40}, {-1, 0}, {1, 1}, {false, false});
+    const auto c = test::make_case<2>(Layout::lattice, g, 2, 23);
+    for (Isa isa : available_isas())
+        for (auto s : stencil_names) {
+            SCOPED_TRACE(std::string(s) + " " + std::string(to_string(isa)));
+            EXPECT_LE(p2m_relative_error<2>(s, c, 2, isa), 1e-12); // as in compare_all
+            EXPECT_LE(m2p_relative_error<2>(s, c, 2, isa), 1e-12);
+        }
+}
+
 TEST(ParticleMesh, TunedMatchesReference1D) { compare_all<1>(); }
 TEST(ParticleMesh, TunedMatchesReference2D) { compare_all<2>(); }
 TEST(ParticleMesh, TunedMatchesReference3D) { compare_all<3>(); }
