@@ -110,6 +110,35 @@ void lane_line(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrd
     }
 }
 
+/// max |δ| over the nl lanes (contiguous) of the n nodes of a line (stride ds), or `nan_value` if
+/// some δ is not a number.
+template <class A>
+real max_abs_displacement(const real* d, std::ptrdiff_t ds, int n, int nl, real nan_value) {
+    constexpr int W = width<A>;
+    Batch<A> m(real(0));
+    auto nan = m != m;
+    auto take = [&](const Batch<A>& v) PMF_LAMBDA_INLINE {
+        m = xsimd::max(m, xsimd::abs(v));
+        nan = nan || (v != v);
+    };
+    if (nl == W) {
+        for (int i = 0; i < n; ++i) take(Batch<A>::load_unaligned(d + i * ds));
+    } else if (nl == 1 && ds == 1) {
+        int i = 0;
+        for (; i + W <= n; i += W) take(Batch<A>::load_unaligned(d + i));
+        for (; i < n; ++i) take(Batch<A>(d[i]));
+    } else {
+        for (int i = 0; i < n; ++i)
+            for (int k = 0; k < nl; ++k) take(Batch<A>(d[i * ds + k]));
+    }
+    if (xsimd::any(nan)) return nan_value;
+    alignas(64) real t[W];
+    m.store_aligned(t);
+    real r = 0;
+    for (int l = 0; l < W; ++l) r = t[l] > r ? t[l] : r;
+    return r;
+}
+
 /// Offsets (in q and in disp) of the first node of line `l` along axis `ax`, lines enumerated over
 /// the other axes with x (if not ax) fastest; for ax > 0 and `panels`, x advances by W per line.
 template <int D>
@@ -154,13 +183,7 @@ std::size_t sweep_run(const SweepArgs<D>& a, int G_cap, real* scratch, std::size
         const real* d = a.disp.comp(0) + a.disp.offset(first);
         const int nl = ax == 0 ? 1 : (a.q.n[0] - first[0] < W ? a.q.n[0] - first[0] : W);
         // The margin this line needs (reach + max|δ| + 2): no pass over the whole field first.
-        real dmax = 0;
-        for (int i = 0; i < n; ++i)
-            for (int k = 0; k < nl; ++k) {
-                const real v = d[i * ds + k];
-                dmax = (v > dmax) ? v : (-v > dmax ? -v : dmax); // NaN leaves dmax unchanged…
-                if (!(v == v)) dmax = real(G_cap) * 2;          // …so flag it explicitly
-            }
+        const real dmax = max_abs_displacement<A>(d, ds, n, nl, real(G_cap) * 2);
         const int G = reach<S> + int(std::ceil(dmax)) + 2;
         if (G > G_cap) {
             bad = bad < std::size_t(l) ? bad : std::size_t(l);
@@ -183,8 +206,14 @@ std::size_t sweep_run(const SweepArgs<D>& a, int G_cap, real* scratch, std::size
             real* b = buf + c * comp_stride;
             fold_line(b, lanes, n, G, a.rules[c][0], a.rules[c][1]);
             real* out = a.q.comp(c) + a.q.offset(first);
-            for (int i = 0; i < n; ++i)
-                for (int k = 0; k < nl; ++k) out[i * qs + k] = b[(i + G) * lanes + k];
+            if (ax == 0) {
+                std::memcpy(out, b + G, sizeof(real) * std::size_t(n)); // qs = 1 along x
+            } else if (nl == W) {
+                for (int i = 0; i < n; ++i) Batch<A>::load_aligned(b + (i + G) * W).store_unaligned(out + i * qs);
+            } else {
+                for (int i = 0; i < n; ++i)
+                    for (int k = 0; k < nl; ++k) out[i * qs + k] = b[(i + G) * lanes + k];
+            }
         }
     }
     return bad;
