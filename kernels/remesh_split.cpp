@@ -52,22 +52,31 @@ constexpr std::string_view limited_name = "lambda2_limited";
 
 template <int D>
 double max_abs_displacement(const MeshView<D>& d) {
+    // max |δ|, or NaN if some δ is NaN (std::max would drop it).
     double m = 0;
+    int nan = 0;
     const real* p = d.comp(0);
     if constexpr (D == 1) {
-        for (int i = 0; i < d.n[0]; ++i) m = std::max(m, double(std::abs(p[i])));
+        for (int i = 0; i < d.n[0]; ++i) m = std::max(m, double(std::abs(p[i]))), nan |= std::isnan(p[i]);
     } else if constexpr (D == 2) {
-#pragma omp parallel for reduction(max : m) schedule(static)
+#pragma omp parallel for reduction(max : m) reduction(| : nan) schedule(static)
         for (int j = 0; j < d.n[1]; ++j)
-            for (int i = 0; i < d.n[0]; ++i) m = std::max(m, double(std::abs(p[i + j * d.stride[1]])));
+            for (int i = 0; i < d.n[0]; ++i) {
+                const real v = p[i + j * d.stride[1]];
+                m = std::max(m, double(std::abs(v)));
+                nan |= std::isnan(v);
+            }
     } else {
-#pragma omp parallel for collapse(2) reduction(max : m) schedule(static)
+#pragma omp parallel for collapse(2) reduction(max : m) reduction(| : nan) schedule(static)
         for (int k = 0; k < d.n[2]; ++k)
             for (int j = 0; j < d.n[1]; ++j)
-                for (int i = 0; i < d.n[0]; ++i)
-                    m = std::max(m, double(std::abs(p[i + j * d.stride[1] + k * d.stride[2]])));
+                for (int i = 0; i < d.n[0]; ++i) {
+                    const real v = p[i + j * d.stride[1] + k * d.stride[2]];
+                    m = std::max(m, double(std::abs(v)));
+                    nan |= std::isnan(v);
+                }
     }
-    return m;
+    return nan ? std::nan("") : m;
 }
 
 /// Extended copies of one line: S[-2..n+1] and δ[-2..n+1] from the side rules. The displacement

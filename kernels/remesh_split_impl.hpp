@@ -119,7 +119,7 @@ real max_abs_displacement(const real* d, std::ptrdiff_t ds, int n, int nl, real 
     auto nan = m != m;
     auto take = [&](const Batch<A>& v) PMF_LAMBDA_INLINE {
         m = xsimd::max(m, xsimd::abs(v));
-        nan = nan || (v != v);
+        nan = nan || xsimd::isnan(v); // v != v is an ordered compare (false for NaN) on AVX-512
     };
     if (nl == W) {
         for (int i = 0; i < n; ++i) take(Batch<A>::load_unaligned(d + i * ds));

@@ -220,4 +220,23 @@ TEST(RemeshSplit, BadInputIsNamed) {
     EXPECT_THROW(remesh_sweep("mp4", a), Error);
     a.axis = 2;
     EXPECT_THROW(remesh_sweep("mp4", a), Error);
+    // A non-finite displacement in one lane of a panel (y sweep) and of an x line, every ISA.
+    auto expect_named = [&](const std::string& text, Isa isa) {
+        try {
+            remesh_sweep("mp4", a, isa);
+            ADD_FAILURE() << "no error, expected: " << text;
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+        }
+    };
+    for (Isa isa : available_isas()) {
+        for (int i = 0; i < 16; ++i) disp.view().at(0, {i, 3}) = 0;
+        disp.view().at(0, {5, 7}) = std::nan("");
+        a.axis = 1;
+        expect_named("non-finite displacement along axis 1", isa);
+        a.axis = 0;
+        a.rules[0] = {Ghost::periodic, Ghost::periodic};
+        expect_named("non-finite displacement along axis 0", isa);
+        a.rules[0] = {Ghost::even, Ghost::even};
+    }
 }
