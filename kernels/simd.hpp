@@ -216,12 +216,7 @@ struct RowVector {
     }
 };
 
-/// Adds the contributions v[k] (k = 0..S-1) of W consecutive sources to nodes base + l + k, i.e.
-/// node base + m receives Σ_{l+k=m} v[k][l], m = 0 .. W+S-2, formed in registers and written once
-/// per W nodes. With FullTail the last segment is written at full width (adding zeros past node
-/// W+S-2): the caller guarantees that memory is its own. Then the next W sources of the row load
-/// exactly what this call stored, and store-to-load forwarding works; a masked partial store
-/// there costs a forwarding stall per row (measured: p2m/2d/mp4 5.3 → see README).
+/// W-wide segments under the W + S − 1 nodes that W consecutive sources with S weights reach.
 template <int S, class A>
 inline constexpr int row_segments_count = (width<A> + S - 1 + width<A> - 1) / width<A>;
 
@@ -244,9 +239,11 @@ PMF_INLINE void row_segments(const Batch<A> (&v)[S], Batch<A> (&o)[row_segments_
     });
 }
 
-/// Adds the contributions of W consecutive sources to nodes base .. base + W + S − 2, written once
-/// per W nodes. With FullTail the last segment is written at full width (adding zeros past node
-/// W+S-2): the caller guarantees that memory is its own.
+/// Adds the contributions v[k] (k = 0..S−1) of W consecutive sources to nodes base + l + k (node
+/// base + m receives Σ_{l+k=m} v[k][l], m = 0 .. W+S−2), written once per W nodes. With FullTail
+/// the last segment is written at full width (adding zeros past node W+S−2; the caller guarantees
+/// that memory is its own): the next W sources of the row then load exactly what this call stored
+/// and store-to-load forwarding works, where a masked partial store stalls it once per row.
 template <int S, class A, bool FullTail = false>
 PMF_INLINE void scatter_row(real* base, const Batch<A> (&v)[S]) {
     constexpr int W = width<A>;
