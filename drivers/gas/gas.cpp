@@ -17,7 +17,11 @@
 //              by centred formulas (gas_rhs.hpp: −∇p, −∇·(pu) with kernels/operators.hpp; the
 //              viscous stress, its work and the heat flux in flux form). They sit on the nodes, so
 //              interpolating these terms back to them (M'4 is interpolating) is the identity.
-//              SSP-RK2 (default) or SSP-RK3 (time.integrator).
+//              SSP-RK2 (default) or SSP-RK3 (time.integrator). numerics.pressure = "acoustic"
+//              replaces the centred −∇p, −∇·(pu) by face fluxes p*, p*u* of an acoustic Riemann
+//              solver on MUSCL states (gas_rhs.hpp acoustic_rhs; the pressure step of a
+//              Lagrange-projection scheme): centred where the states are continuous, upwind at
+//              jumps. On Sod it brings L1(ρ) from 1.45–2.0× to 1.15–1.21× the TVD error.
 //   transport  T_a(Δt) per axis a: each particle moves by Δt u_a — exact, since between sources the
 //              motion is pressureless and u is constant on trajectories — and is remeshed on its
 //              line (kernels remesh_sweep, directional splitting; gas_transport.hpp) with M'4, the
@@ -116,6 +120,7 @@ class GasSim final : public Simulation {
         m_method = s.get_string("numerics.method") == "tvd" ? Method::tvd : Method::pic;
         m_splitting = s.get_string("numerics.splitting") == "strang" ? Splitting::strang : Splitting::alternate;
         m_limiter = parse_limiter(s.get_string("numerics.limiter"));
+        m_acoustic = s.get_string("numerics.pressure") == "acoustic";
         m_kappa4 = s.get_real("numerics.dissipation");
         m_effects = s.get_strings("effects");
         m_gas.gamma = s.get_real("physics.gamma");
@@ -487,7 +492,10 @@ class GasSim final : public Simulation {
                 auto t = m_timers.scope("ghosts");
                 ghosts_and_primitives();
             }
-            if (pic) {
+            if (pic && m_acoustic) {
+                auto t = m_timers.scope("pressure_terms");
+                acoustic_rhs<D>(m_grid, m_u.view(), m_w.view(), r, m_gas, m_limiter, m_bounds, m_scratch);
+            } else if (pic) {
                 auto t = m_timers.scope("pressure_terms");
                 pressure_rhs<D>(m_grid, m_u.view(), m_w.view(), r, m_gas, m_scratch);
             } else {
@@ -571,6 +579,7 @@ class GasSim final : public Simulation {
     Method m_method = Method::pic;
     Splitting m_splitting = Splitting::alternate;
     Limiter m_limiter = Limiter::van_leer;
+    bool m_acoustic = false; ///< PIC pressure terms by the acoustic solver (numerics.pressure)
     double m_kappa4 = 1.0 / 64;
     Gas m_gas;
     InitialCondition m_ic;
@@ -698,7 +707,11 @@ DriverInfo gas_driver() {
     k = scene_key("numerics.splitting", KeyType::string, "PIC order of sources and sweeps", std::string("alternate"));
     k.choices = {"alternate", "strang"};
     s.add(k);
-    k = scene_key("numerics.limiter", KeyType::string, "TVD slope limiter", std::string("van_leer"));
+    k = scene_key("numerics.pressure", KeyType::string,
+            "PIC pressure terms: centred differences, or face fluxes of an acoustic Riemann solver", std::string("centred"));
+    k.choices = {"centred", "acoustic"};
+    s.add(k);
+    k = scene_key("numerics.limiter", KeyType::string, "TVD (and acoustic) slope limiter", std::string("van_leer"));
     k.choices = {"minmod", "van_leer", "mc"};
     s.add(k);
     k = scene_key("time.viscous_number", KeyType::real,

@@ -217,6 +217,40 @@ void add_viscous(const Grid<D>& g, const MeshView<D>& w, const MeshView<D>& r, c
 }
 
 template <int D>
+void acoustic_rhs(const Grid<D>& g, const MeshView<D>& u, const MeshView<D>& w, const MeshView<D>& r, const Gas& gas,
+                  Limiter lim, const Boundaries<D>& b, RhsScratch<D>& s) {
+    auto f = s.flux.view();
+    const double gamma = gas.gamma;
+    for (int a = 0; a < D; ++a) {
+        const FaceRange fr = faces(w, a);
+        const std::ptrdiff_t sa = w.stride[a];
+        for_rows<D>(fr.j0, fr.j1, [&](int j) {
+            const std::ptrdiff_t o = row(w, j);
+            const real* q[3] = {u.comp(c_rho) + o, w.comp(a) + o, w.comp(D) + o}; // ρ, u_a, p
+            for (int i = fr.i0; i < fr.i1; ++i) {
+                double wl[3], wr[3];
+                for (int v = 0; v < 3; ++v) {
+                    const real* x = q[v] + i;
+                    const double d0 = x[0] - x[-sa], d1 = x[sa] - x[0], d2 = x[2 * sa] - x[sa];
+                    wl[v] = x[0] + 0.5 * limited_slope(lim, d0, d1);
+                    wr[v] = x[sa] - 0.5 * limited_slope(lim, d1, d2);
+                }
+                // A limited reconstruction keeps ρ, p between neighbouring node values (> 0).
+                const double zl = std::sqrt(gamma * wl[2] * wl[0]), zr = std::sqrt(gamma * wr[2] * wr[0]);
+                const double iz = 1 / (zl + zr);
+                const double us = (zl * wl[1] + zr * wr[1] - (wr[2] - wl[2])) * iz;
+                const double ps = (zr * wl[2] + zl * wr[2] - zl * zr * (wr[1] - wl[1])) * iz;
+                for (int c = 0; c < ncomp<D>; ++c) f.comp(c)[o + i] = 0;
+                f.comp(c_mom(a))[o + i] = real(ps);
+                f.comp(c_energy<D>)[o + i] = real(ps * us);
+            }
+        });
+        mirror_wall_fluxes<D>(f, a, b, 0, ncomp<D>);
+        flux_difference<D>(f, r, a, g.h[a], 0, ncomp<D>, a > 0);
+    }
+}
+
+template <int D>
 void tvd_rhs(const Grid<D>& g, const MeshView<D>& u, const MeshView<D>& w, const MeshView<D>& r, const Gas& gas,
              Limiter lim, const Boundaries<D>& b, RhsScratch<D>& s) {
     auto f = s.flux.view();
@@ -303,6 +337,8 @@ void add_fourth_order_dissipation(const Grid<D>& g, const MeshView<D>& u, const 
                                   const Gas&, RhsScratch<D>&);                                                        \
     template void tvd_rhs<D>(const Grid<D>&, const MeshView<D>&, const MeshView<D>&, const MeshView<D>&, const Gas&, \
                              Limiter, const Boundaries<D>&, RhsScratch<D>&);                                        \
+    template void acoustic_rhs<D>(const Grid<D>&, const MeshView<D>&, const MeshView<D>&, const MeshView<D>&,       \
+                                  const Gas&, Limiter, const Boundaries<D>&, RhsScratch<D>&);                       \
     template void add_viscous<D>(const Grid<D>&, const MeshView<D>&, const MeshView<D>&, const Gas&,                 \
                                  const Boundaries<D>&, RhsScratch<D>&);                                             \
     template void mirror_wall_fluxes<D>(const MeshView<D>&, int, const Boundaries<D>&, int, int);                     \

@@ -44,6 +44,17 @@ template <int D>
 void pressure_rhs(const Grid<D>& g, const MeshView<D>& u, const MeshView<D>& w, const MeshView<D>& r, const Gas& gas,
                 RhsScratch<D>& s);
 
+/// r = inviscid PIC right-hand side in flux form through an acoustic Riemann solver (the
+/// pressure part of a Lagrange-projection scheme): on every face, from MUSCL-reconstructed normal
+/// velocity, pressure and density (limiter `lim`), impedances Z = ρc,
+///   u* = (Z_L u_L + Z_R u_R − (p_R − p_L))/(Z_L + Z_R),
+///   p* = (Z_R p_L + Z_L p_R − Z_L Z_R (u_R − u_L))/(Z_L + Z_R),
+/// momentum flux p* (normal component), energy flux p* u*; R = −Σ_a (F_{i+½} − F_{i−½})/h_a.
+/// Centred where the reconstruction is continuous, upwind-dissipative at jumps.
+template <int D>
+void acoustic_rhs(const Grid<D>& g, const MeshView<D>& u, const MeshView<D>& w, const MeshView<D>& r, const Gas& gas,
+                  Limiter lim, const Boundaries<D>& b, RhsScratch<D>& s);
+
 /// r = inviscid TVD right-hand side (MUSCL–HLLC flux differences).
 template <int D>
 void tvd_rhs(const Grid<D>& g, const MeshView<D>& u, const MeshView<D>& w, const MeshView<D>& r, const Gas& gas,
