@@ -4,6 +4,7 @@
 #include "kernels/operators.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace pmf::drivers::gas {
@@ -216,37 +217,53 @@ void add_viscous(const Grid<D>& g, const MeshView<D>& w, const MeshView<D>& r, c
     }
 }
 
+/// Along `axis`, for every face of faces(): the MUSCL states either side of the NV quantities
+/// whose row pointers rows(o) gives (nullptr: skipped, states 0), x_L = x_i + ½ s_i and x_R =
+/// x_{i+1} − ½ s_{i+1} with limited slopes s; f(o, i, x_L, x_R) for the face between nodes i and
+/// i + e_axis of the row at offset o. Then the face fluxes f wrote are mirrored at walls and
+/// differenced into r.
+template <int NV, int D, class Rows, class F>
+void muscl_flux_difference(const Grid<D>& g, const MeshView<D>& w, const MeshView<D>& r, int axis, Limiter lim,
+                           const Boundaries<D>& b, RhsScratch<D>& s, Rows&& rows, F&& f) {
+    const FaceRange fr = faces(w, axis);
+    const std::ptrdiff_t sa = w.stride[axis];
+    for_rows<D>(fr.j0, fr.j1, [&](int j) {
+        const std::ptrdiff_t o = row(w, j);
+        const std::array<const real*, NV> q = rows(o);
+        for (int i = fr.i0; i < fr.i1; ++i) {
+            double wl[NV] = {}, wr[NV] = {};
+            for (int v = 0; v < NV; ++v) {
+                if (!q[v]) continue;
+                const real* x = q[v] + i;
+                const double d0 = x[0] - x[-sa], d1 = x[sa] - x[0], d2 = x[2 * sa] - x[sa];
+                wl[v] = x[0] + 0.5 * limited_slope(lim, d0, d1);
+                wr[v] = x[sa] - 0.5 * limited_slope(lim, d1, d2);
+            }
+            f(o + i, wl, wr);
+        }
+    });
+    mirror_wall_fluxes<D>(s.flux.view(), axis, b, 0, ncomp<D>);
+    flux_difference<D>(s.flux.view(), r, axis, g.h[axis], 0, ncomp<D>, axis > 0);
+}
+
 template <int D>
 void acoustic_rhs(const Grid<D>& g, const MeshView<D>& u, const MeshView<D>& w, const MeshView<D>& r, const Gas& gas,
                   Limiter lim, const Boundaries<D>& b, RhsScratch<D>& s) {
     auto f = s.flux.view();
     const double gamma = gas.gamma;
     for (int a = 0; a < D; ++a) {
-        const FaceRange fr = faces(w, a);
-        const std::ptrdiff_t sa = w.stride[a];
-        for_rows<D>(fr.j0, fr.j1, [&](int j) {
-            const std::ptrdiff_t o = row(w, j);
-            const real* q[3] = {u.comp(c_rho) + o, w.comp(a) + o, w.comp(D) + o}; // ρ, u_a, p
-            for (int i = fr.i0; i < fr.i1; ++i) {
-                double wl[3], wr[3];
-                for (int v = 0; v < 3; ++v) {
-                    const real* x = q[v] + i;
-                    const double d0 = x[0] - x[-sa], d1 = x[sa] - x[0], d2 = x[2 * sa] - x[sa];
-                    wl[v] = x[0] + 0.5 * limited_slope(lim, d0, d1);
-                    wr[v] = x[sa] - 0.5 * limited_slope(lim, d1, d2);
-                }
-                // A limited reconstruction keeps ρ, p between neighbouring node values (> 0).
-                const double zl = std::sqrt(gamma * wl[2] * wl[0]), zr = std::sqrt(gamma * wr[2] * wr[0]);
-                const double iz = 1 / (zl + zr);
-                const double us = (zl * wl[1] + zr * wr[1] - (wr[2] - wl[2])) * iz;
-                const double ps = (zr * wl[2] + zl * wr[2] - zl * zr * (wr[1] - wl[1])) * iz;
-                for (int c = 0; c < ncomp<D>; ++c) f.comp(c)[o + i] = 0;
-                f.comp(c_mom(a))[o + i] = real(ps);
-                f.comp(c_energy<D>)[o + i] = real(ps * us);
-            }
+        // states: ρ, u_a, p
+        auto rows = [&](std::ptrdiff_t o) { return std::array<const real*, 3>{u.comp(c_rho) + o, w.comp(a) + o, w.comp(D) + o}; };
+        muscl_flux_difference<3>(g, w, r, a, lim, b, s, rows, [&](std::ptrdiff_t k, const double* wl, const double* wr) {
+            // A limited reconstruction keeps ρ, p between neighbouring node values (> 0).
+            const double zl = std::sqrt(gamma * wl[2] * wl[0]), zr = std::sqrt(gamma * wr[2] * wr[0]);
+            const double iz = 1 / (zl + zr);
+            const double us = (zl * wl[1] + zr * wr[1] - (wr[2] - wl[2])) * iz;
+            const double ps = (zr * wl[2] + zl * wr[2] - zl * zr * (wr[1] - wl[1])) * iz;
+            for (int c = 0; c < ncomp<D>; ++c) f.comp(c)[k] = 0;
+            f.comp(c_mom(a))[k] = real(ps);
+            f.comp(c_energy<D>)[k] = real(ps * us);
         });
-        mirror_wall_fluxes<D>(f, a, b, 0, ncomp<D>);
-        flux_difference<D>(f, r, a, g.h[a], 0, ncomp<D>, a > 0);
     }
 }
 
@@ -256,31 +273,20 @@ void tvd_rhs(const Grid<D>& g, const MeshView<D>& u, const MeshView<D>& w, const
     auto f = s.flux.view();
     const double gamma = gas.gamma;
     for (int a = 0; a < D; ++a) {
-        const FaceRange fr = faces(w, a);
-        const std::ptrdiff_t sa = w.stride[a];
         const int t = D == 2 ? 1 - a : -1;
-        for_rows<D>(fr.j0, fr.j1, [&](int j) {
-            const std::ptrdiff_t o = row(w, j);
-            const real* q[4] = {u.comp(c_rho) + o, w.comp(a) + o, t >= 0 ? w.comp(t) + o : nullptr, w.comp(D) + o};
-            for (int i = fr.i0; i < fr.i1; ++i) {
-                double wl[4] = {0, 0, 0, 0}, wr[4] = {0, 0, 0, 0};
-                for (int v = 0; v < 4; ++v) {
-                    if (!q[v]) continue;
-                    const real* x = q[v] + i;
-                    const double d0 = x[0] - x[-sa], d1 = x[sa] - x[0], d2 = x[2 * sa] - x[sa];
-                    wl[v] = x[0] + 0.5 * limited_slope(lim, d0, d1);
-                    wr[v] = x[sa] - 0.5 * limited_slope(lim, d1, d2);
-                }
-                double fl[4];
-                hllc_flux(wl, wr, gamma, fl);
-                f.comp(c_rho)[o + i] = real(fl[0]);
-                f.comp(c_mom(a))[o + i] = real(fl[1]);
-                if (t >= 0) f.comp(c_mom(t))[o + i] = real(fl[2]);
-                f.comp(c_energy<D>)[o + i] = real(fl[3]);
-            }
+        // states: ρ, u_a, u_t, p
+        auto rows = [&](std::ptrdiff_t o) {
+            return std::array<const real*, 4>{u.comp(c_rho) + o, w.comp(a) + o, t >= 0 ? w.comp(t) + o : nullptr,
+                                              w.comp(D) + o};
+        };
+        muscl_flux_difference<4>(g, w, r, a, lim, b, s, rows, [&](std::ptrdiff_t k, const double* wl, const double* wr) {
+            double fl[4];
+            hllc_flux(wl, wr, gamma, fl);
+            f.comp(c_rho)[k] = real(fl[0]);
+            f.comp(c_mom(a))[k] = real(fl[1]);
+            if (t >= 0) f.comp(c_mom(t))[k] = real(fl[2]);
+            f.comp(c_energy<D>)[k] = real(fl[3]);
         });
-        mirror_wall_fluxes<D>(f, a, b, 0, ncomp<D>);
-        flux_difference<D>(f, r, a, g.h[a], 0, ncomp<D>, a > 0);
     }
 }
 
