@@ -144,27 +144,32 @@ struct BatchLocation {
     };
     template <class V>
     int groups(const V& v, Group* g) const {
-        int e[D][W];
-        for (int d = 0; d < D; ++d)
-            for (int l = 0; l < W; ++l) {
-                e[d][l] = int(cell[d][l]) - int(cell[d][0]) - (d == 0 ? l : 0);
-                if (e[d][l] < -1 || e[d][l] > 1) return 0;
-            }
+        // Offsets e_d = cell_d − cell_d[lane 0] (− lane along x) as vectors, each lane's group
+        // as one key Σ_d 3^d (e_d + 1); then one compare per group.
+        Batch<A> key(real(0)), scale(real(1));
+        auto ok = key == key;
+        alignas(64) real e[D][W];
+        for (int d = 0; d < D; ++d) {
+            const Batch<A> c = Batch<A>::load_aligned(cell[d]);
+            const Batch<A> ed = c - Batch<A>(cell[d][0]) - (d == 0 ? simd::iota<A>() : Batch<A>(real(0)));
+            ok = ok && (xsimd::abs(ed) <= Batch<A>(real(1)));
+            ed.store_aligned(e[d]);
+            key = xsimd::fma(ed + Batch<A>(real(1)), scale, key);
+            scale *= Batch<A>(real(3));
+        }
+        if (!xsimd::all(ok)) return 0;
+        alignas(64) real k[W];
+        key.store_aligned(k);
         const std::ptrdiff_t base = first_node(v);
+        const Batch<A> one(real(1)), zero(real(0));
         unsigned done = 0;
         int ng = 0;
         for (int l0 = 0; l0 < W; ++l0) {
             if (done >> l0 & 1u) continue;
-            alignas(64) real m[W];
             std::ptrdiff_t off = base;
-            for (int d = 0; d < D; ++d) off += e[d][l0] * v.stride[d];
-            for (int l = 0; l < W; ++l) {
-                bool same = !(done >> l & 1u);
-                for (int d = 0; d < D; ++d) same = same && e[d][l] == e[d][l0];
-                m[l] = same ? real(1) : real(0);
-                done |= unsigned(same) << l;
-            }
-            g[ng++] = {off, Batch<A>::load_aligned(m)};
+            for (int d = 0; d < D; ++d) off += std::ptrdiff_t(e[d][l0]) * v.stride[d];
+            for (int l = l0; l < W; ++l) done |= unsigned(k[l] == k[l0]) << l;
+            g[ng++] = {off, xsimd::select(key == Batch<A>(k[l0]), one, zero)};
         }
         return ng;
     }
