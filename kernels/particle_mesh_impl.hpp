@@ -23,7 +23,7 @@ using simd::width;
 template <int D>
 struct Geometry {
     std::array<real, D> lo, inv_h, xmin, xmax;
-    std::array<real, D> period, inv_period; ///< cells of a periodic axis and its inverse; 0, 0 otherwise
+    std::array<real, D> period; ///< cells of a periodic axis, 0 otherwise
     explicit Geometry(const Grid<D>& g) {
         for (int d = 0; d < D; ++d) {
             lo[d] = real(g.lo[d]);
@@ -31,7 +31,6 @@ struct Geometry {
             xmin[d] = real(g.lo[d]);
             xmax[d] = real(g.hi(d));
             period[d] = g.periodic[d] ? real(g.n[d]) : real(0);
-            inv_period[d] = g.periodic[d] ? real(1.0 / g.n[d]) : real(0);
         }
     }
 };
@@ -133,6 +132,13 @@ struct BatchLocation {
             }
         }
     }
+    /// lattice(), after unwrap() if the batch is not one as located (the lanes then stay unwrapped
+    /// for groups()).
+    bool lattice_after_unwrap(const Geometry<D>& g) {
+        if (lattice()) return true;
+        unwrap(g);
+        return lattice();
+    }
 
     /// Lanes that are a lattice up to a one-cell offset per axis (where the displacement changes
     /// sign inside the batch): splits them into groups of equal offset, each a lattice batch with a
@@ -198,8 +204,9 @@ template <class S, int D, int Rw, class V>
 PMF_INLINE void prefetch_next_row(const real* first, const V& v) {
     if constexpr (D >= 2) {
         constexpr int nz = D == 3 ? S::support : 1;
+        constexpr std::ptrdiff_t line = alignment / sizeof(real); // the footprint's second line
         for (int k = 0; k < nz; ++k)
-            __builtin_prefetch(first + S::support * v.stride[1] + (D == 3 ? k * v.stride[D - 1] : 0) + 8, Rw, 3);
+            __builtin_prefetch(first + S::support * v.stride[1] + (D == 3 ? k * v.stride[D - 1] : 0) + line, Rw, 3);
     }
 }
 
@@ -268,10 +275,10 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
         BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
         typename BatchLocation<A, S, D>::Group g[W];
         int ng = 0;
-        if (l.in_domain && !l.lattice()) l.unwrap(c.geo);
+        const bool lattice = l.in_domain && l.lattice_after_unwrap(c.geo);
         if (!(l.in_domain && l.slow_axis_within(band_lo, band_hi))) {
             for (int k = 0; k < W; ++k) one(p + k);
-        } else if (l.lattice()) {
+        } else if (lattice) {
             deposit_lattice(c, l, p, l.first_node(c.a.out), nullptr);
         } else if ((ng = l.groups(c.a.out, g)) > 0) {
             for (int k = 0; k < ng; ++k) deposit_lattice(c, l, p, g[k].first_node, &g[k].mask);
@@ -414,11 +421,10 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
             typename BatchLocation<A, S, D>::Group g[W];
             Batch<A> out[max_fields];
             int ng = 0;
-            if (l.in_domain && !l.lattice()) l.unwrap(geo);
             if (!l.in_domain) {
                 for (int k = 0; k < W; ++k) one(p + k);
                 continue;
-            } else if (l.lattice()) {
+            } else if (l.lattice_after_unwrap(geo)) {
                 gather_lattice(a, l, aligned_rows, l.first_node(a.in), nullptr, out);
             } else if ((ng = l.groups(a.in, g)) > 0) {
                 for (int f = 0; f < a.ncomp; ++f) out[f] = Batch<A>(real(0));

@@ -124,20 +124,16 @@ PMF_INLINE Batch<A> slide_spill(const Batch<A>& v) {
 }
 
 /// Lanes Q .. Q + W − 1 of the concatenation (lo, hi), 0 < Q < W: an unaligned window of a row
-/// formed from two aligned loads.
+/// formed from two aligned loads by one valignq/valignd (AVX-512 only: elsewhere a shuffle chain
+/// costs more than the unaligned load it replaces).
 template <int Q, class A>
 PMF_INLINE Batch<A> window(const Batch<A>& lo, const Batch<A>& hi) {
-    constexpr int W = width<A>;
-    static_assert(Q > 0 && Q < W);
-    if constexpr (is_avx512<A> && real_is_double<A>) {
+    static_assert(Q > 0 && Q < width<A>);
+    static_assert(is_avx512<A>, "simd::window is AVX-512 only");
+    if constexpr (real_is_double<A>) {
         return _mm512_castsi512_pd(_mm512_alignr_epi64(_mm512_castpd_si512(hi), _mm512_castpd_si512(lo), Q));
-    } else if constexpr (is_avx512<A>) {
-        return _mm512_castsi512_ps(_mm512_alignr_epi32(_mm512_castps_si512(hi), _mm512_castps_si512(lo), Q));
     } else {
-        alignas(64) real t[2 * W];
-        lo.store_aligned(t);
-        hi.store_aligned(t + W);
-        return Batch<A>::load_unaligned(t + Q);
+        return _mm512_castsi512_ps(_mm512_alignr_epi32(_mm512_castps_si512(hi), _mm512_castps_si512(lo), Q));
     }
 }
 

@@ -44,10 +44,14 @@ x0 = 0.5
 fields = ["density", "velocity"]
 )";
     // PIC with centred and with acoustic pressure terms (numerics.pressure), and the TVD reference
-    const std::vector<std::vector<std::string>> variants = {
-        {"numerics.method=pic"}, {"numerics.method=pic", "numerics.pressure=acoustic"}, {"numerics.method=tvd"}};
-    for (const auto& sets : variants) {
-        const std::string method = sets.size() > 1 ? "pic-acoustic" : sets[0].substr(16);
+    struct Variant {
+        const char* name;
+        std::vector<std::string> sets;
+    };
+    const std::vector<Variant> variants = {{"pic", {"numerics.method=pic"}},
+                                           {"pic-acoustic", {"numerics.method=pic", "numerics.pressure=acoustic"}},
+                                           {"tvd", {"numerics.method=tvd"}}};
+    for (const auto& [method, sets] : variants) {
         SCOPED_TRACE(method);
         GasRun r(scene, sets);
         r.advance();
@@ -59,7 +63,7 @@ fields = ["density", "velocity"]
         // bounded: the exact solution has ρ ≤ 1 and |u| ≤ 2; 10 % over is an oscillation, not the flow
         EXPECT_LE(max_abs(r.field("density")), 1.1);
         EXPECT_LE(max_abs(r.field("velocity")), 2.2);
-        std::printf("123 %s: min ρ %.4g, min p %.4g, positivity fallbacks %g\n", method.c_str(), r.metric("min_density"),
+        std::printf("123 %s: min ρ %.4g, min p %.4g, positivity fallbacks %g\n", method, r.metric("min_density"),
                     r.metric("min_pressure"), r.metric("positivity_fallbacks"));
     }
 }
