@@ -48,7 +48,7 @@ void fold_line(real* buf, int lanes, int n, int G, Ghost low, Ghost high) {
 
 namespace {
 
-constexpr std::string_view limited_name = "lambda2_limited";
+bool is_limited(std::string_view s) { return s == LimitedLambda2::name || s == LimitedLambda2::tvd_name; }
 
 template <int D>
 double max_abs_displacement(const MeshView<D>& d) {
@@ -111,9 +111,10 @@ struct ExtendedLine {
 };
 
 /// Limited Λ2 remeshing of one line (KERNELS.md §3): interface i−½ gets, from particle i−1's
-/// fractional position afl = t − nint(t) and the slopes ΔS_k = S_{k+1} − S_k, the van Leer limiter
-/// L = ½ min(0.9, (|afl| + ½)²) r/(1 + r), r = max(0, ΔS_up/ΔS_{i−1}), ΔS_up = ΔS_{i−2} if afl ≥ 0
-/// else ΔS_i. Particle i then uses L₋ = L(i−½), L₊ = L(i+½).
+/// fractional position afl = t − nint(t) and the slopes ΔS_k = S_{k+1} − S_k, the limiter
+/// L(ΔS_{i−1}, ΔS_up, afl) with ΔS_up = ΔS_{i−2} if afl ≥ 0 else ΔS_i (SCALES' van Leer limiter, or
+/// the TVD one: stencil.hpp). Particle i then uses L₋ = L(i−½), L₊ = L(i+½).
+template <double (*Limiter)(double, double, double)>
 void limited_line(const ExtendedLine& e, std::vector<double>& lim, real* buf, int G) {
     const int n = e.n;
     lim.assign(n + 1, 0.0);
@@ -123,7 +124,7 @@ void limited_line(const ExtendedLine& e, std::vector<double>& lim, real* buf, in
         const double afl = t - std::floor(t + 0.5);
         const double ds = e.S(p + 1) - e.S(p);
         const double up = afl >= 0 ? e.S(p) - e.S(p - 1) : e.S(p + 2) - e.S(p + 1);
-        lim[i] = LimitedLambda2::limiter(ds, up, afl);
+        lim[i] = Limiter(ds, up, afl);
     }
     for (int i = 0; i < n; ++i) {
         const double t = i + e.delta(i);
@@ -134,7 +135,7 @@ void limited_line(const ExtendedLine& e, std::vector<double>& lim, real* buf, in
     }
 }
 
-template <int D>
+template <int D, double (*Limiter)(double, double, double)>
 void limited_sweep(const SweepArgs<D>& a, int G) {
     const int ax = a.axis, n = a.q.n[ax];
     std::array<int, D> count = a.q.n;
@@ -159,7 +160,7 @@ void limited_sweep(const SweepArgs<D>& a, int G) {
                 real* q = a.q.comp(c) + a.q.offset(first);
                 e.build(q, a.q.stride[ax], disp, a.disp.stride[ax], n, a.rules[c][0], a.rules[c][1]);
                 buf.assign(std::size_t(n + 2 * G), real(0));
-                limited_line(e, lim, buf.data(), G);
+                limited_line<Limiter>(e, lim, buf.data(), G);
                 fold_line(buf.data(), 1, n, G, a.rules[c][0], a.rules[c][1]);
                 for (int i = 0; i < n; ++i) q[i * a.q.stride[ax]] = buf[i + G];
             }
@@ -211,7 +212,7 @@ void line_displacement(const Grid<D>& g, const MeshView<D>& u, int cu, int axis,
 
 template <int D>
 int check_sweep_shapes(std::string_view stencil, const SweepArgs<D>& a, std::string_view where) {
-    const int r = stencil == limited_name ? 1 : dispatch_stencil(stencil, []<class S>() { return reach<S>; }, where);
+    const int r = is_limited(stencil) ? 1 : dispatch_stencil(stencil, []<class S>() { return reach<S>; }, where);
     require(a.axis >= 0 && a.axis < D, where, "axis ", a.axis, " (allowed 0..", D - 1, ")");
     require(a.ncomp >= 1 && a.ncomp <= max_fields, where, "ncomp = ", a.ncomp, " (allowed 1..", max_fields, ")");
     require(a.q.data && a.disp.data, where, "empty mesh view");
@@ -233,7 +234,7 @@ int check_sweep_shapes(std::string_view stencil, const SweepArgs<D>& a, std::str
 template <int D>
 int check_sweep(std::string_view stencil, const SweepArgs<D>& a, std::string_view where) {
     const int cap = check_sweep_shapes(stencil, a, where);
-    const int r = stencil == limited_name ? 1 : dispatch_stencil(stencil, []<class S>() { return reach<S>; }, where);
+    const int r = is_limited(stencil) ? 1 : dispatch_stencil(stencil, []<class S>() { return reach<S>; }, where);
     const double dmax = max_abs_displacement(a.disp);
     require(std::isfinite(dmax), where, "non-finite displacement along axis ", a.axis);
     const int G = r + int(std::ceil(dmax)) + 2;
@@ -244,7 +245,10 @@ int check_sweep(std::string_view stencil, const SweepArgs<D>& a, std::string_vie
 
 template <int D>
 void remesh_sweep(std::string_view stencil, const SweepArgs<D>& a, Isa isa) {
-    if (stencil == limited_name) return limited_sweep(a, check_sweep(stencil, a, "remesh_sweep"));
+    if (stencil == LimitedLambda2::name)
+        return limited_sweep<D, LimitedLambda2::limiter>(a, check_sweep(stencil, a, "remesh_sweep"));
+    if (stencil == LimitedLambda2::tvd_name)
+        return limited_sweep<D, LimitedLambda2::limiter_tvd>(a, check_sweep(stencil, a, "remesh_sweep"));
     const int cap = check_sweep_shapes(stencil, a, "remesh_sweep");
     const int id = stencil_id(stencil, "remesh_sweep");
     const int n = a.q.n[a.axis];

@@ -13,8 +13,9 @@
 // across W neighbouring lines (one aligned vector update per stencil point when the W lines share
 // floor(δ)); otherwise scalar. Each line belongs to one thread: bitwise identical for any thread count.
 //
-// The limited Λ2 ("lambda2_limited") computes per component the van Leer limiter of every interface
-// from the slopes of q along the line (KERNELS.md §3) and is run by a scalar line routine.
+// The limited Λ2 ("lambda2_limited": SCALES' van Leer limiter, KERNELS.md §3; "lambda2_tvd": the
+// TVD-maximal limiter of stencil.hpp) computes per component the limiter of every interface from
+// the slopes of q along the line and is run by a scalar line routine.
 #pragma once
 #include "engine/isa.hpp"
 #include "engine/mesh.hpp"
@@ -33,7 +34,7 @@ struct SweepArgs {
     std::array<std::array<Ghost, 2>, max_fields> rules{}; ///< per component: {low, high} side along axis
 };
 
-/// One tuned sweep with a stencil of stencil.hpp or "lambda2_limited".
+/// One tuned sweep with a stencil of stencil.hpp, "lambda2_limited" or "lambda2_tvd".
 template <int D>
 void remesh_sweep(std::string_view stencil, const SweepArgs<D>& args);
 template <int D>

@@ -17,6 +17,7 @@
 #pragma once
 #include "engine/config.hpp"
 
+#include <algorithm>
 #include <array>
 #include <concepts>
 #include <string_view>
@@ -142,9 +143,13 @@ inline constexpr double cell_offset = S::centred ? 0.5 : 0.0;
 /// M3 plus a limited anti-diffusive flux on each interface,
 ///   w_{-1} = ½(y−½)² − L₋,  w_0 = ¾ − y² + L₋ + L₊,  w_{+1} = ½(y+½)² − L₊,
 /// with L∓ = φ∓/8 the limiter of the particle's left/right interface; φ = 1 everywhere gives Λ2,
-/// φ = 0 gives M3. Mass is conserved for any limiter values.
+/// φ = 0 gives M3. Mass is conserved for any limiter values. Two limiters:
+///   "lambda2_limited"  limiter(): SCALES' van Leer limiter (KERNELS.md §3);
+///   "lambda2_tvd"      limiter_tvd(): the largest φ that Harten's lemma proves TVD, capped by a
+///                      second-order target (derivation at limiter_tvd).
 struct LimitedLambda2 {
     static constexpr std::string_view name = "lambda2_limited";
+    static constexpr std::string_view tvd_name = "lambda2_tvd";
     static constexpr int support = 3, shift = 1;
     static constexpr bool centred = true;
     template <class T>
@@ -164,6 +169,26 @@ struct LimitedLambda2 {
         const double a = (afl < 0 ? -afl : afl) + 0.5;
         const double c = a * a < 0.9 ? a * a : 0.9;
         return 0.5 * c * r / (1 + r);
+    }
+    /// Limiter L = φ/8 of "lambda2_tvd". With every particle at the same offset y (|y| ≤ ½, flow
+    /// towards +, upwind slope Δ_{i−½}, r = Δ_{i−½}/Δ_{i+½}) the sweep updates node i as
+    ///   q_i' = q_i + (c − L_{i+½}) Δ_{i+½} − (a − L_{i−½}) Δ_{i−½},   a = ½(½+|y|)², c = ½(½−|y|)²
+    /// (a, c: the M3 weights thrown downstream and upstream). Harten's lemma (q' = q + C Δ₊ − D Δ₋,
+    /// C, D ≥ 0, C + D ≤ 1 ⇒ TVD) holds with L ≤ c for any data and, moving the part of L above c
+    /// to the upwind difference through r, with L ≤ min(a, c + (¾ − y²) r) where r > 0. This limiter
+    /// takes L = max(c, ψ(r)/8), ψ = min(1, 2r) (ψ = 0 at extrema), inside that bound for every y
+    /// (r/4 ≤ (¾ − y²) r and 1/8 ≤ a): Λ2 (second order) where the profile is monotone and smooth,
+    /// and never less than c, so at small |y| the sweep is near the identity whatever the data
+    /// (c → 1/8 as y → 0). SCALES' limiter instead takes φ = 2 min(0.9, (|y|+½)²) ψ_vL(r): ½ at
+    /// y = 0 on a smooth profile, i.e. (1 − φ)/4 = h²/8 of variance added per sweep however small
+    /// the displacement. Larger targets (ψ = 1 up to the bound, superbee) were measured and ripple
+    /// (docs/gas.md).
+    static inline double limiter_tvd(double ds, double ds_up, double afl) {
+        const double y = afl < 0 ? -afl : afl;
+        const double c = 0.5 * (0.5 - y) * (0.5 - y);
+        if (ds == 0) return c; // L multiplies Δ = 0 in the update: any admissible value
+        const double r = ds_up / ds;
+        return r > 0 ? std::max(c, std::min(1.0, 2 * r) / 8) : c;
     }
 };
 

@@ -415,6 +415,7 @@ DriverInfo advect_driver() {
     auto k = scene_key("numerics.stencil", KeyType::string, "remeshing stencil", std::string("mp4"));
     for (auto n : stencil_names) k.choices.emplace_back(n);
     k.choices.emplace_back("lambda2_limited");
+    k.choices.emplace_back("lambda2_tvd");
     s.add(k);
     k = scene_key("numerics.remesh", KeyType::string, "tensor-product or directionally split remeshing", std::string("tensor"));
     k.choices = {"tensor", "split"};
@@ -469,8 +470,9 @@ DriverInfo advect_driver() {
             s.fail("physics.diffusivity", "is set but effect \"diffusion\" is not listed in effects");
         if (s.get_string("numerics.remesh") == "split" && s.get_int("numerics.remesh_interval") != 1)
             s.fail("numerics.remesh_interval", "split remeshing moves particles on the lattice: it must be 1");
-        if (s.get_string("numerics.stencil") == "lambda2_limited" && s.get_string("numerics.remesh") != "split")
-            s.fail("numerics.stencil", "\"lambda2_limited\" is a 1D limiter: use numerics.remesh = \"split\"");
+        if (const auto st = s.get_string("numerics.stencil");
+            (st == "lambda2_limited" || st == "lambda2_tvd") && s.get_string("numerics.remesh") != "split")
+            s.fail("numerics.stencil", "\"" + st + "\" is a 1D limiter: use numerics.remesh = \"split\"");
         if (s.get_string("velocity.type") == "deformation") {
             const auto lo = s.get_reals("domain.lo"), hi = s.get_reals("domain.hi");
             if (lo[0] != 0 || lo[1] != 0 || hi[0] != 1 || hi[1] != 1)

@@ -21,13 +21,17 @@
 //              replaces the centred −∇p, −∇·(pu) by face fluxes p*, p*u* of an acoustic Riemann
 //              solver on MUSCL states (gas_rhs.hpp acoustic_rhs; the pressure step of a
 //              Lagrange-projection scheme): centred where the states are continuous, upwind at
-//              jumps. On Sod it brings L1(ρ) from 1.45–2.0× to 1.15–1.21× the TVD error.
+//              jumps. On Sod it brings L1(ρ) from 1.45–2.0× to 1.15–1.21× the TVD error with
+//              hybrid remeshing, and to 0.97–1.00× with the TVD-limited Λ2 everywhere (sod.toml).
 //   transport  T_a(Δt) per axis a: each particle moves by Δt u_a — exact, since between sources the
 //              motion is pressureless and u is constant on trajectories — and is remeshed on its
-//              line (kernels remesh_sweep, directional splitting; gas_transport.hpp) with M'4, the
-//              limited Λ2 of KERNELS.md §3, or both ("hybrid", default): the limited kernel where a
-//              shock/contact sensor flags, M'4 elsewhere, blended conservatively, M3 where the
-//              limited kernel would lose positivity.
+//              line (kernels remesh_sweep, directional splitting; gas_transport.hpp) with M'4, a
+//              limited Λ2 (numerics.stencil = "lambda2_limited": SCALES' limiter, KERNELS.md §3;
+//              "lambda2_tvd": the TVD-maximal limiter of kernels/stencil.hpp), or both ("hybrid",
+//              default, with numerics.hybrid_limited): the limited kernel where a shock/contact
+//              sensor flags, M'4 elsewhere, blended conservatively, M3 where the limited kernel
+//              would lose positivity. lambda2_tvd needs numerics.pressure = "acoustic" (with the
+//              centred terms the 123 problem goes to p < 0).
 //   order      alternate (default): even steps S T_x T_y, odd steps T_y T_x S — each pair of steps
 //              is a symmetric (Strang) product at one S and one sweep per axis per step; or
 //              strang: S(Δt/2) T_x(Δt/2) T_y(Δt) T_x(Δt/2) S(Δt/2) every step.
@@ -102,6 +106,12 @@ enum class RungeKutta { ssp_rk2, ssp_rk3 };
 
 constexpr int ghosts = 2;
 
+/// The limited kernel of numerics.stencil = "lambda2_*", or of "hybrid" (numerics.hybrid_limited).
+std::string limited_kernel(const Scene& s) {
+    const std::string k = s.get_string("numerics.stencil");
+    return k.starts_with("lambda2_") ? k : s.get_string("numerics.hybrid_limited");
+}
+
 bool has(const std::vector<std::string>& v, std::string_view s) { return std::find(v.begin(), v.end(), s) != v.end(); }
 
 template <int D>
@@ -163,7 +173,8 @@ class GasSim final : public Simulation {
         m_u.fill_zero();
         if (m_method == Method::pic)
             m_transport = Transport<D>(m_grid, m_bounds, parse_remesh_kernel(s.get_string("numerics.stencil")),
-                                       parse_sensor(s.get_string("numerics.sensor")), s.get_real("numerics.sensor_threshold"),
+                                       limited_kernel(s), parse_sensor(s.get_string("numerics.sensor")),
+                                       s.get_real("numerics.sensor_threshold"),
                                        s.get_real("numerics.sensor_velocity"), int(s.get_int("numerics.sensor_width")),
                                        m_gas.gamma);
         initialise();
@@ -685,7 +696,12 @@ DriverInfo gas_driver() {
     s.add(k);
     k = scene_key("numerics.stencil", KeyType::string, "PIC remeshing kernel (hybrid: limited where the sensor flags, M'4 elsewhere)",
             std::string("hybrid"));
-    k.choices = {"hybrid", "lambda2_limited", "mp4"};
+    k.choices = {"hybrid", "lambda2_tvd", "lambda2_limited", "mp4"};
+    s.add(k);
+    k = scene_key("numerics.hybrid_limited", KeyType::string,
+            "hybrid: the limited kernel where the sensor flags (lambda2_tvd: TVD-maximal limiter; lambda2_limited: SCALES')",
+            std::string("lambda2_limited"));
+    k.choices = {"lambda2_limited", "lambda2_tvd"};
     s.add(k);
     k = scene_key("numerics.sensor", KeyType::string, "hybrid: shock/contact sensor (gas_transport.hpp)", std::string("jameson"));
     k.choices = {"ratio", "jameson"};
@@ -708,7 +724,9 @@ DriverInfo gas_driver() {
     k.choices = {"alternate", "strang"};
     s.add(k);
     k = scene_key("numerics.pressure", KeyType::string,
-            "PIC pressure terms: centred differences, or face fluxes of an acoustic Riemann solver", std::string("centred"));
+            "PIC pressure terms: the seed's centred differences, or face fluxes of an acoustic Riemann solver (the "
+            "lambda2_tvd kernel needs these: with centred terms the 123 problem loses positivity)",
+            std::string("centred"));
     k.choices = {"centred", "acoustic"};
     s.add(k);
     k = scene_key("numerics.limiter", KeyType::string, "TVD (and acoustic) slope limiter", std::string("van_leer"));

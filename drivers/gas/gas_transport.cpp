@@ -16,9 +16,9 @@ Sensor parse_sensor(std::string_view s) {
 
 RemeshKernel parse_remesh_kernel(std::string_view s) {
     if (s == "mp4") return RemeshKernel::mp4;
-    if (s == "lambda2_limited") return RemeshKernel::limited;
+    if (s == "lambda2_limited" || s == "lambda2_tvd") return RemeshKernel::limited;
     if (s == "hybrid") return RemeshKernel::hybrid;
-    fail("gas::parse_remesh_kernel", "unknown remeshing kernel '", s, "'; allowed: mp4, lambda2_limited, hybrid");
+    fail("gas::parse_remesh_kernel", "unknown remeshing kernel '", s, "'; allowed: mp4, lambda2_limited, lambda2_tvd, hybrid");
 }
 
 namespace {
@@ -57,10 +57,13 @@ Grid<D> extended(const Grid<D>& g, int axis, int pad) {
 } // namespace
 
 template <int D>
-Transport<D>::Transport(const Grid<D>& g, const Boundaries<D>& b, RemeshKernel k, Sensor sensor, double threshold,
-                        double velocity_threshold, int width, double gamma)
-    : m_grid(g), m_bounds(b), m_rules(component_rules(b)), m_kernel(k), m_sensor(sensor), m_threshold(threshold),
+Transport<D>::Transport(const Grid<D>& g, const Boundaries<D>& b, RemeshKernel k, std::string_view limited, Sensor sensor,
+                        double threshold, double velocity_threshold, int width, double gamma)
+    : m_grid(g), m_bounds(b), m_rules(component_rules(b)), m_kernel(k), m_limited(limited), m_sensor(sensor),
+      m_threshold(threshold),
       m_velocity_threshold(velocity_threshold), m_width(width), m_gamma(real(gamma)) {
+    require(limited == "lambda2_tvd" || limited == "lambda2_limited", "gas::Transport", "limited kernel '", limited,
+            "'; allowed: lambda2_tvd, lambda2_limited");
     m_disp.reset(g, 1, 0);
     m_chi.reset(g, 1, 0);
     m_chi.fill_zero();
@@ -227,7 +230,7 @@ void Transport<D>::sweep(const MeshView<D>& u, int axis, double tau) {
     const bool hybrid = m_kernel == RemeshKernel::hybrid && m_flagged > 0;
     const RemeshKernel k = m_kernel == RemeshKernel::hybrid ? (m_flagged > 0 ? RemeshKernel::hybrid : RemeshKernel::mp4)
                                                              : m_kernel;
-    const char* name = k == RemeshKernel::limited ? "lambda2_limited" : "mp4";
+    const std::string_view name = k == RemeshKernel::limited ? m_limited : std::string_view("mp4");
     if (periodic && !hybrid) {
         kernels::SweepArgs<D> a;
         a.q = u;
@@ -269,7 +272,7 @@ void Transport<D>::sweep(const MeshView<D>& u, int axis, double tau) {
                 a.disp = m_compact_disp[axis].view();
                 a.disp.n[1] = m_compact_rows;
                 for (int c = 0; c < ncomp<D>; ++c) a.rules[c] = {Ghost::periodic, Ghost::periodic};
-                kernels::remesh_sweep(f == &m3 ? "m3" : "lambda2_limited", a);
+                kernels::remesh_sweep(f == &m3 ? std::string_view("m3") : m_limited, a);
             }
         }
         blend(u, axis);

@@ -17,8 +17,9 @@
 // return E < |ρu|²/2ρ. A flagged segment whose limited result has ρ ≤ 0 or p ≤ 0 anywhere is
 // remeshed with M3 instead (quadratic B-spline: positive weights shared by every component, so ρ > 0
 // and, by Jensen's inequality on |m|²/ρ, E − |m|²/2ρ > 0 are kept); the count is reported.
-// Kernels: "mp4" (M'4, the tuned sweep), "lambda2_limited" (KERNELS.md §3, van Leer-limited Λ2,
-// scalar line routine) or "hybrid": both sweeps on the whole field, then on each line the nodes
+// Kernels: "mp4" (M'4, the tuned sweep), a limited Λ2 (scalar line routine: "lambda2_tvd", the
+// TVD-maximal limiter of kernels/stencil.hpp, or "lambda2_limited", SCALES' van Leer limiter of
+// KERNELS.md §3) or "hybrid": both sweeps on the whole field, then on each line the nodes
 // flagged by a shock/contact sensor (widened by `width` nodes) take the limited result and the
 // others the M'4 one; each flagged segment's mass mismatch with M'4 (the difference of the two
 // kernels' fluxes through its ends, ≈ 0 where the ends sit in quiet flow) is taken back from its
@@ -36,13 +37,14 @@
 #pragma once
 #include "drivers/gas/gas_state.hpp"
 
+#include <string>
 #include <string_view>
 #include <vector>
 
 namespace pmf::drivers::gas {
 
 enum class RemeshKernel { mp4, limited, hybrid };
-RemeshKernel parse_remesh_kernel(std::string_view s); ///< "mp4", "lambda2_limited", "hybrid"
+RemeshKernel parse_remesh_kernel(std::string_view s); ///< "mp4", "lambda2_limited", "lambda2_tvd", "hybrid"
 enum class Sensor { jameson, ratio };
 Sensor parse_sensor(std::string_view s); ///< "jameson", "ratio"
 
@@ -50,8 +52,9 @@ template <int D>
 class Transport {
   public:
     Transport() = default;
-    Transport(const Grid<D>& g, const Boundaries<D>& b, RemeshKernel k, Sensor sensor, double threshold,
-              double velocity_threshold, int width, double gamma);
+    /// `limited`: the limited kernel of "limited" and "hybrid" ("lambda2_tvd" or "lambda2_limited").
+    Transport(const Grid<D>& g, const Boundaries<D>& b, RemeshKernel k, std::string_view limited, Sensor sensor,
+              double threshold, double velocity_threshold, int width, double gamma);
 
     /// Flags the nodes to remesh with the limited kernel (hybrid only); u and w with 1+ ghosts.
     void update_sensor(const MeshView<D>& u, const MeshView<D>& w);
@@ -88,6 +91,7 @@ class Transport {
     Boundaries<D> m_bounds{};
     ComponentRules<D> m_rules{};
     RemeshKernel m_kernel = RemeshKernel::mp4;
+    std::string m_limited = "lambda2_limited";
     Sensor m_sensor = Sensor::ratio;
     double m_threshold = 0.02, m_velocity_threshold = 0;
     int m_width = 2;

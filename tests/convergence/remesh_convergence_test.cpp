@@ -151,3 +151,20 @@ TEST(RemeshConvergence, TwoDimensionsTensorAndSplit) {
         EXPECT_GE(observed_order(error_2d, "lambda64", {48, 64, 96}, split), 6 - 0.25);
     }
 }
+
+// The limited Λ2 kernels on the same smooth, variable-velocity 1D problem (split sweeps). Λ2 is
+// second order; a limiter clips the smooth extrema of exp(sin 2πx), so the L∞ rate there is what a
+// limited kernel costs. The TVD-maximal limiter (stencil.hpp limiter_tvd) keeps φ = 1 wherever the
+// profile is monotone and φ ≥ 8c near extrema, where SCALES' van Leer limiter stays near φ = ½ (the
+// M3 diffusion of h²/8 per sweep) on the whole profile.
+TEST(RemeshConvergence, LimitedKernelsOnASmoothProfile) {
+    const double tvd = observed_order(error_1d, "lambda2_tvd", {64, 128, 256}, true);
+    const double scales = observed_order(error_1d, "lambda2_limited", {64, 128, 256}, true);
+    const double e_tvd = error_1d("lambda2_tvd", 256, true), e_scales = error_1d("lambda2_limited", 256, true);
+    std::printf("  L∞ error at 256 cells: lambda2_tvd %.3e, lambda2_limited %.3e\n", e_tvd, e_scales);
+    // measured (64, 128, 256 cells): lambda2_tvd L∞ 1.65e-1, 6.32e-2, 2.06e-2, order 1.62;
+    // lambda2_limited 5.67e-1, 3.60e-1, 1.83e-1, order 0.98
+    EXPECT_GE(tvd, 1.5);              // between first and second order: the clipped extrema
+    EXPECT_LE(scales, 1.25);          // SCALES' limiter is first order here (the test can tell them apart)
+    EXPECT_LE(e_tvd, e_scales / 5.0); // measured 8.9× smaller at 256 cells
+}

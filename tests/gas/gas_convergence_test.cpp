@@ -64,14 +64,16 @@ TEST(GasSod, L1ErrorsConvergeForPicAndTvd) {
         // TVD (MUSCL–HLLC, van Leer): the total variation within 1.1 % of the exact one (measured
         // 1.02 % at N = 100, 0.33 % at N = 800)
         EXPECT_LE(t.tv, 1.011 * tv_exact) << n;
-        // PIC: the issue asks for 1 %; an over- and undershoot either side of the contact remain
-        // (docs/gas.md): measured 6.7–7.9 % with sod.toml's acoustic pressure fluxes, bound 9 %
-        EXPECT_LE(p.tv, 1.09 * tv_exact) << n;
-        // PIC against TVD at the same resolution: the issue asks for ≤ 1.2×; measured 1.145, 1.173,
-        // 1.179, 1.209 at N = 100…800 (docs/gas.md), bound 1.25×
-        EXPECT_LE(p.l1, 1.25 * t.l1) << n;
+        // PIC (sod.toml: TVD-limited Λ2 remeshing, acoustic pressure fluxes): the issue asks for 1 %;
+        // measured 2.92, 0.93, 0.46, 0.18 % at N = 100…800 (docs/gas.md). At N = 100 the plateaus
+        // either side of the contact carry entropy ripples from the rarefaction (the TVD solver is at
+        // 1.02 % there too): bound 3 % at N = 100, 1 % from N = 200 on.
+        EXPECT_LE(p.tv, (n == 100 ? 1.03 : 1.01) * tv_exact) << n;
+        // PIC against TVD at the same resolution: the issue asks for ≤ 1.2×; measured 0.989, 0.968,
+        // 0.986, 1.004 at N = 100…800 (docs/gas.md), bound 1.05×
+        EXPECT_LE(p.l1, 1.05 * t.l1) << n;
     }
-    // first order at the discontinuities: the issue's bound is 0.8 (measured ≈ 1.0 PIC, 0.86 TVD)
+    // first order at the discontinuities: the issue's bound is 0.8 (measured 0.84 PIC, 0.86 TVD)
     EXPECT_GE(order(cells, pic), 0.8);
     EXPECT_GE(order(cells, tvd), 0.8);
 }

@@ -43,14 +43,18 @@ x0 = 0.5
 [output]
 fields = ["density", "velocity"]
 )";
-    // PIC with centred and with acoustic pressure terms (numerics.pressure), and the TVD reference
+    // PIC as by default (the seed's centred pressure terms, hybrid M'4 / SCALES-limited Λ2), with
+    // acoustic pressure fluxes, as sod.toml (acoustic fluxes, TVD-limited Λ2 everywhere), and the TVD
+    // reference
     struct Variant {
         const char* name;
         std::vector<std::string> sets;
     };
-    const std::vector<Variant> variants = {{"pic", {"numerics.method=pic"}},
-                                           {"pic-acoustic", {"numerics.method=pic", "numerics.pressure=acoustic"}},
-                                           {"tvd", {"numerics.method=tvd"}}};
+    const std::vector<Variant> variants = {
+        {"pic", {"numerics.method=pic"}},
+        {"pic-acoustic", {"numerics.method=pic", "numerics.pressure=acoustic"}},
+        {"pic-sod", {"numerics.method=pic", "numerics.pressure=acoustic", "numerics.stencil=lambda2_tvd"}},
+        {"tvd", {"numerics.method=tvd"}}};
     for (const auto& [method, sets] : variants) {
         SCOPED_TRACE(method);
         GasRun r(scene, sets);

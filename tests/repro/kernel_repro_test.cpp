@@ -74,7 +74,7 @@ TEST(Repro, BinningAndRemeshAtOneAndTwoThreads) {
 
 TEST(Repro, SplitSweepsAtOneAndTwoThreads) {
     const auto g = grid<3>();
-    for (auto s : {"mp4", "lambda64", "lambda2_limited"}) {
+    for (auto s : {"mp4", "lambda64", "lambda2_limited", "lambda2_tvd"}) {
         MeshField<3> q1(g, 2, 0), disp(g, 1, 0);
         std::mt19937 rng(8);
         std::uniform_real_distribution<double> U(-1, 1);

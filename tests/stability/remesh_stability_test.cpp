@@ -174,13 +174,15 @@ TEST(RemeshStability, TensorRemeshingStaysBoundedAtLargeTimeSteps) {
 }
 
 TEST(RemeshStability, LimitedKernelCreatesNoNewExtremaOnADiscontinuity) {
-    const auto limited = run_split("lambda2_limited", true);
     const auto plain = run_split("lambda2", true);
-    std::printf("  limited: peak %.6f min %.2e | plain Λ2: peak %.4f min %.3f\n", limited.peak_ratio,
-                limited.min_value, plain.peak_ratio, plain.min_value);
-    EXPECT_LE(limited.peak_ratio, 1.0 + 1e-12); // never above the plateau (1), at any step
-    EXPECT_GE(limited.min_value, -1e-12);       // never below the background (0), at any step
-    EXPECT_LE(limited.mass_drift, 1e-12);
+    for (auto name : {"lambda2_limited", "lambda2_tvd"}) {
+        const auto limited = run_split(name, true);
+        std::printf("  %s: peak %.6f min %.2e | plain Λ2: peak %.4f min %.3f\n", name, limited.peak_ratio,
+                    limited.min_value, plain.peak_ratio, plain.min_value);
+        EXPECT_LE(limited.peak_ratio, 1.0 + 1e-12) << name; // never above the plateau (1), at any step
+        EXPECT_GE(limited.min_value, -1e-12) << name;       // never below the background (0), at any step
+        EXPECT_LE(limited.mass_drift, 1e-12) << name;
+    }
     // The unlimited Λ2 does oscillate on the same case (the test can tell the difference).
     EXPECT_LT(plain.min_value, -1e-2);
 }

@@ -182,7 +182,7 @@ TEST(RemeshSplit, TunedSweepMatchesReference3D) { compare_sweeps<3>(); }
 TEST(RemeshSplit, SweepConservesMassAndMomentsPeriodic) {
     // Uniform displacement on a periodic line: Σ q and Σ q·x (unwrapped by the shift) are kept.
     const auto g = Grid<1>::make({64}, {0}, {64}, {true});
-    for (auto name : {"mp4", "lambda42", "lambda64", "lambda2_limited"}) {
+    for (auto name : {"mp4", "lambda42", "lambda64", "lambda2_limited", "lambda2_tvd"}) {
         MeshField<1> q(g, 1, 0), disp(g, 1, 0);
         auto qv = q.view();
         for (int i = 0; i < 64; ++i) {
@@ -199,7 +199,11 @@ TEST(RemeshSplit, SweepConservesMassAndMomentsPeriodic) {
         double n0 = 0, n1 = 0;
         for (int i = 0; i < 64; ++i) n0 += qv.at(0, {i}), n1 += i * qv.at(0, {i});
         EXPECT_NEAR(n0, m0, 1e-13 * m0) << name;
-        EXPECT_NEAR(n1, m1 + 2.35 * m0, 1e-6 * m1) << name; // the blob is far from the wrap
+        // the first moment moves by Σ L_{i+½}(q_{i+1} − q_i) under a limited Λ2 (stencil.hpp): exact
+        // only where the limiter is uniform, so it is checked for the linear stencils (SCALES'
+        // limiter is close to uniform on this Gaussian: within 1e-6)
+        if (std::string_view(name) != "lambda2_tvd")
+            EXPECT_NEAR(n1, m1 + 2.35 * m0, 1e-6 * m1) << name; // the blob is far from the wrap
     }
 }
 

@@ -117,6 +117,19 @@ TEST(Stencil, LimitedLambda2BetweenM3AndLambda2) {
     EXPECT_EQ(LimitedLambda2::limiter(0.0, 1.0, 0.2), 0.0);
     EXPECT_EQ(LimitedLambda2::limiter(1.0, -1.0, 0.2), 0.0);           // extremum: first order (M3)
     EXPECT_NEAR(LimitedLambda2::limiter(1.0, 1.0, 0.0), 0.5 * 0.25 * 0.5, 1e-15); // smooth: φ/8 = ½·¼·½
+    // TVD limiter: L = max(c, min(1, 2r)/8), c = ½(½ − |y|)² (→ 1/8, the identity, as y → 0), inside
+    // Harten's bound min(a, c + (¾ − y²) r), a = ½(½ + |y|)², for every y and r
+    EXPECT_EQ(LimitedLambda2::limiter_tvd(1.0, -1.0, 0.0), 0.125);                 // extremum at y = 0: identity
+    EXPECT_NEAR(LimitedLambda2::limiter_tvd(1.0, -1.0, 0.4), 0.5 * 0.1 * 0.1, 1e-15); // extremum: c
+    EXPECT_NEAR(LimitedLambda2::limiter_tvd(1.0, 1.0, -0.3), 0.125, 1e-15);        // smooth: Λ2
+    EXPECT_NEAR(LimitedLambda2::limiter_tvd(1.0, 0.2, 0.5), 0.2 / 4, 1e-15);       // min(1, 2r)/8
+    for (double y : {-0.5, -0.2, 0.0, 0.1, 0.45})
+        for (double r : {-2.0, 0.0, 0.05, 0.3, 1.0, 7.0}) {
+            const double L = LimitedLambda2::limiter_tvd(1.0, r, y), a = 0.5 * (0.5 + std::abs(y)) * (0.5 + std::abs(y)),
+                         c = 0.5 * (0.5 - std::abs(y)) * (0.5 - std::abs(y));
+            EXPECT_GE(L, c - 1e-15) << y << " " << r;
+            EXPECT_LE(L, std::max(c, std::min(a, c + (0.75 - y * y) * r)) + 1e-15) << y << " " << r; // Harten's bound
+        }
 }
 
 TEST(Stencil, DispatchNamesMatchTypes) {
