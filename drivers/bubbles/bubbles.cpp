@@ -54,6 +54,12 @@
 //   transport   RK positions, velocity recomputed through the mesh each stage
 //               (p2m of ω, biot_savart, velocity, m2p, push)
 //   remesh      tensor-product P2M of ω, φ (, ρ_in) onto the mesh (numerics.stencil)
+//   filter      biharmonic filter of the mesh φ, φ −= s/64 (L²φ − m) (kernels/levelset.hpp; s =
+//               numerics.level_set_filter, m its mean over the interface: area-neutral). Without
+//               it the surface-tension coupling has a growing grid-scale mode along the interface
+//               (a static drop with B1's fluids goes from max|u| 3e-5 to 0.16 by t = 0.5): M'4
+//               remeshing and the centred κ leave φ's 2h modes undamped and unseen. With s = ½
+//               that drop stays at 5e-5 to t = 1, area within 1e-5 (docs/bubbles.md).
 //   geometry    H, ρ, μ, faces β, ν, f_σ/ρ, κ — once per step: φ is frozen during the sources
 //   sources     dω/dt on the mesh by the scene's RK, u, p recomputed per stage (pressure, sources)
 //   redistance  every numerics.redistance_every steps: closest-point redistancing of φ on the mesh
@@ -200,6 +206,7 @@ class Bubbles final : public Simulation {
         m_order = int(s.get_int("numerics.operator_order"));
         m_eps = s.get_real("numerics.interface_width") * min_h();
         m_redist_every = int(s.get_int("numerics.redistance_every"));
+        m_filter = s.get_real("numerics.level_set_filter");
         m_redist.band = s.get_real("numerics.redistance_band");
         m_redist_stencil = s.get_string("numerics.redistance_stencil");
         m_kappa_interface = s.get_string("numerics.curvature") == "interface";
@@ -233,6 +240,7 @@ class Bubbles final : public Simulation {
         m_w0.reset(m_grid, 1, 0);
         if (m_viscosity) m_mac.reset(m_grid, 7, 0);
         if (m_tension && m_kappa_interface) m_kext.reset(m_grid, 1, 3);
+        if (m_filter > 0) m_filter_work.reset(m_grid, 1, 1);
         if (m_baroclinic) {
             m_chi.reset(m_grid, 1, 0);
             m_chi_prev.reset(m_grid, 1, 0);
@@ -274,6 +282,10 @@ class Bubbles final : public Simulation {
         {
             auto t = m_timers.scope("remesh");
             remesh();
+        }
+        if (m_filter > 0) {
+            auto t = m_timers.scope("filter");
+            biharmonic_filter<2>(m_grid, m_q.view(), QPHI, m_rule_phi, m_filter, m_eps / min_h(), m_filter_work.view());
         }
         if (has_sources && !sources_first) sources(dt, false);
         if (m_redist_every > 0 && (m_step + 1) % m_redist_every == 0) {
@@ -1198,6 +1210,7 @@ class Bubbles final : public Simulation {
     std::string m_init, m_stencil, m_m2p_stencil, m_redist_stencil, m_dt_by = "-";
     std::vector<double> m_centres, m_radii, m_densities;
     int m_order = 4, m_redist_every = 0, m_ncarried = 2;
+    double m_filter = 0; ///< numerics.level_set_filter
     double m_eps = 0, m_band = 0;
     RedistanceOptions m_redist;
     Reference m_reference;
@@ -1206,6 +1219,7 @@ class Bubbles final : public Simulation {
     std::vector<TileRange> m_tiles;
     bool m_lattice = false, m_stage1 = false, m_geo_valid = false;
     std::vector<AlignedBuffer<real>> m_k;
+    MeshField<2> m_filter_work;
     MeshField<2> m_q, m_ws, m_u, m_psi, m_grad, m_geo, m_rho_link, m_mu_cell, m_rfix, m_rhs, m_tmp, m_S, m_w0, m_mac, m_chi, m_adv,
         m_ones, m_pres, m_chi_prev, m_kext;
     std::vector<MeshField<2>> m_ks;
@@ -1256,6 +1270,10 @@ DriverInfo bubbles_driver() {
     s.add(k);
     k = scene_key("numerics.interface_width", KeyType::real, "half-width ε of the smoothed Heaviside and delta, in cells", 1.5);
     k.min = 0.5, k.max = 6;
+    s.add(k);
+    k = scene_key("numerics.level_set_filter", KeyType::real,
+            "strength s of the biharmonic filter of the remeshed φ, φ −= s/64 L²φ (1: removes the checkerboard; 0: off)", 0.5);
+    k.min = 0, k.max = 1;
     s.add(k);
     k = scene_key("numerics.redistance_every", KeyType::integer, "steps between redistancings of φ (0: never)", 10LL);
     k.min = 0;

@@ -52,9 +52,9 @@ TEST(BubblesStaticDrop, PressureJumpAndSpuriousCurrentsUnderRefinement) {
                                  false);
         const double e = r.metric("pressure_jump_rel_error"), u = r.metric("max_spurious_velocity");
         std::printf("B4 %d²: pressure jump error %.2e, max spurious velocity %.3e, area drift %.2e\n", n, e, u, r.metric("area_drift"));
-        EXPECT_LE(std::abs(e), 0.01);  // BENCHMARKS.md: within 1 % (measured 7e-5, 1e-5)
-        EXPECT_LT(u, previous);        // measured 3.0e-5 → 5.7e-6
-        EXPECT_LE(std::abs(r.metric("area_drift")), 1e-4);
+        EXPECT_LE(std::abs(e), 0.01);  // BENCHMARKS.md: within 1 % (measured 1.1e-6, 8.6e-7)
+        EXPECT_LT(u, previous);        // measured 2.8e-5 → 1.9e-6 (3.0e-5 → 5.7e-6 without the φ filter)
+        EXPECT_LE(std::abs(r.metric("area_drift")), 1e-4); // measured −2.7e-6, −1.1e-7
         previous = u;
     }
 }
