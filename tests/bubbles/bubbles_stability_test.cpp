@@ -19,18 +19,18 @@ TEST(BubblesStability, HysingCase2ReachesT3BoundedWithItsArea) {
     const auto drift = r.column("area_drift");
     double worst = 0;
     for (double d : drift) worst = std::max(worst, std::abs(d));
-    EXPECT_LE(worst, 0.01); // BENCHMARKS.md B3: area within 1 % (measured at 64×128: 0.72 %)
+    EXPECT_LE(worst, 0.01); // BENCHMARKS.md B3: area within 1 % (measured at 64×128: 0.40 %)
     // ρ ∈ [1, 1000] up to 1 % of 999 (ρ from H(φ): the overshoot is 0 by construction)
     for (double rho : r.column("density_min")) EXPECT_GE(rho, 1.0 - 9.99);
     for (double rho : r.column("density_max")) EXPECT_LE(rho, 1000.0 + 9.99);
     EXPECT_LE(r.metric("density_overshoot"), 0.01);
-    // bounded: the bubble rises at ≈ 0.25; the peaks at the skirts' pinch-off stay below 200× that
+    // bounded: the bubble rises at ≈ 0.25; the peaks at the skirts' pinch-off stay below 20× that
     double umax = 0;
     for (double u : r.column("max_velocity")) {
         ASSERT_TRUE(std::isfinite(u));
         umax = std::max(umax, u);
     }
-    EXPECT_LE(umax, 50.0); // measured 37.8 at 64×128 (a pinch-off of the skirts)
+    EXPECT_LE(umax, 5.0); // measured 1.1 at 64×128 (37.8 before the φ filter, at a pinch-off of the skirts)
     const double v = r.metric("max_rise_velocity");
     EXPECT_GT(v, 0.2); // Hysing et al. 2009, case 2: first maximum ≈ 0.25 at t ≈ 0.73
     EXPECT_LT(v, 0.3);
