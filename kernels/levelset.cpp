@@ -713,69 +713,50 @@ PhaseMeasures measure_phase(const Grid<2>& g, const MeshView<2>& phi, int c, con
 // ------------------------------------------------------------------------------ biharmonic filter
 
 template <int D>
-void biharmonic_filter(const Grid<D>& g, const MeshView<D>& phi, int c, const std::type_identity_t<GhostRules<D>>& rules,
-                       double strength, double interface_width, const MeshView<D>& work) {
+void biharmonic_filter(const MeshView<D>& phi, int c, const std::type_identity_t<GhostRules<D>>& rules, double strength,
+                       double interface_eps, const MeshView<D>& work) {
     require(strength >= 0 && strength <= 1, "biharmonic_filter", "strength ", strength, " (allowed 0..1)");
-    require(phi.ghost >= 1 && work.ghost >= 1, "biharmonic_filter", "φ and the work mesh need 1 ghost layer");
+    require(phi.ghost >= 1 && work.ghost >= 1 && work.ncomp >= 2, "biharmonic_filter",
+            "φ needs 1 ghost layer, the work mesh 2 components and 1 ghost layer");
     for (int d = 0; d < D; ++d) require(phi.n[d] == work.n[d], "biharmonic_filter", "φ and the work mesh differ on axis ", d);
-    // L(f) on the interior of `out` from f with filled ghosts; the 5-point (7-point) Laplacian
-    // commutes with the periodic and mirror images, so L(φ) takes the same ghost rules
-    const auto laplacian = [&](const MeshView<D>& f, int cf, const MeshView<D>& out, int co, double scale, bool add) {
+    // work[co] = L(f[cf]) on the interior, from f with filled ghosts; the 5-point (7-point)
+    // Laplacian commutes with the periodic and mirror images, so Lφ takes φ's ghost rules
+    const auto laplacian = [&](const MeshView<D>& f, int cf, int co) {
         for_each_row<D>(phi.n, [&](const Index<D>& row) {
             const real* p = f.comp(cf) + f.offset(row);
-            real* o = out.comp(co) + out.offset(row);
+            real* o = work.comp(co) + work.offset(row);
             for (int i = 0; i < phi.n[0]; ++i) {
                 double l = 0;
                 for (int a = 0; a < D; ++a) l += double(p[i + f.stride[a]]) - 2.0 * p[i] + p[i - f.stride[a]];
-                o[i] = add ? real(o[i] + scale * l) : real(scale * l);
+                o[i] = real(l);
             }
         });
     };
-    const double beta = strength / (16.0 * D * D);
     fill_ghosts(phi, c, rules);
-    laplacian(phi, c, work, 0, 1.0, false);
+    laplacian(phi, c, 0);
     fill_ghosts(work, 0, rules);
-    if (interface_width <= 0) {
-        laplacian(work, 0, phi, c, -beta, true);
-        return;
+    laplacian(work, 0, 1); // work[1] = L²φ
+    // area-neutral: m = Σ δ_ε(φ) L²φ / Σ δ_ε(φ) over the interface (one serial pass: the same sum
+    // at any thread count), so that the zero level does not move on average
+    double m = 0;
+    if (interface_eps > 0) {
+        double num = 0, den = 0;
+        for_each_node<D>(phi.n, [&](const Index<D>& i) {
+            const double dl = smoothed_delta(phi.at(c, i), interface_eps);
+            num += dl * work.at(1, i), den += dl;
+        });
+        m = den > 0 ? num / den : 0;
     }
-    // area-neutral: subtract the δ-weighted mean of L²φ over the interface, m = Σ δ_ε(φ) L²φ / Σ δ_ε(φ)
-    // (per-row partial sums added in row order: the same at any thread count), so the zero level
-    // does not move on average: φ ← φ − β (L²φ − m)
-    double hmin = g.h[0];
-    for (int d = 1; d < D; ++d) hmin = std::min(hmin, g.h[d]);
-    const double eps = interface_width * hmin;
-    std::ptrdiff_t rows = 1;
-    for (int d = 1; d < D; ++d) rows *= phi.n[d];
-    std::vector<double> num(std::size_t(rows), 0.0), den(std::size_t(rows), 0.0);
-    for_each_row<D>(phi.n, [&](const Index<D>& row) {
-        std::ptrdiff_t r = 0, m = 1;
-        for (int d = 1; d < D; ++d) r += row[d] * m, m *= phi.n[d];
-        const real* p = phi.comp(c) + phi.offset(row);
-        const real* w = work.comp(0) + work.offset(row);
-        double a = 0, b = 0;
-        for (int i = 0; i < phi.n[0]; ++i) {
-            const double dl = smoothed_delta(p[i], eps);
-            if (dl == 0) continue;
-            double l = 0;
-            for (int k = 0; k < D; ++k) l += double(w[i + work.stride[k]]) - 2.0 * w[i] + w[i - work.stride[k]];
-            a += dl * l, b += dl;
-        }
-        num[std::size_t(r)] = a, den[std::size_t(r)] = b;
-    });
-    double a = 0, b = 0;
-    for (std::size_t r = 0; r < num.size(); ++r) a += num[r], b += den[r];
-    const double mean = b > 0 ? a / b : 0;
-    laplacian(work, 0, phi, c, -beta, true);
+    const double beta = strength / (16.0 * D * D);
     for_each_row<D>(phi.n, [&](const Index<D>& row) {
         real* p = phi.comp(c) + phi.offset(row);
-        for (int i = 0; i < phi.n[0]; ++i) p[i] = real(p[i] + beta * mean);
+        const real* l2 = work.comp(1) + work.offset(row);
+        for (int i = 0; i < phi.n[0]; ++i) p[i] = real(p[i] - beta * (l2[i] - m));
     });
 }
 
 #define PMF_INSTANTIATE(D)                                                                                           \
-    template void biharmonic_filter<D>(const Grid<D>&, const MeshView<D>&, int, const GhostRules<D>&, double, double, \
-                                       const MeshView<D>&);                                                          \
+    template void biharmonic_filter<D>(const MeshView<D>&, int, const GhostRules<D>&, double, double, const MeshView<D>&); \
     template void curvature<D>(const Grid<D>&, const MeshView<D>&, int, const MeshView<D>&, int, int, double, double); \
     template void extend_along_normals<D>(std::string_view, const Grid<D>&, const MeshView<D>&, int, const MeshView<D>&, \
                                           int, double, const MeshView<D>&, int);                                       \

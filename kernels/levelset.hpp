@@ -66,20 +66,18 @@ void extend_along_normals(std::string_view stencil, const Grid<D>& g, const Mesh
                           int cf, double band, const MeshView<D>& out, int co);
 
 /// Biharmonic filter of component c (in place, interior nodes):
-///   φ ← φ − s/(16D²) · L(Lφ),   Lφ_i = Σ_d (φ_{i+e_d} − 2φ_i + φ_{i−e_d})   (index units),
-/// L's symbol is −4 Σ_d sin²(k_d h/2): strength s ∈ [0, 1] multiplies the highest mode
-/// (−1, −1, …)ⁱ by 1 − s (s = 1 removes it), the 2h mode of one axis by 1 − s/D², a smooth mode
-/// by 1 − O(s (kh)⁴). On a signed distance, L²φ = h⁴Δ²φ + O(h⁶) (Δ²r = 1/r³ in 2D): the interface
-/// moves by s h⁴/(64 R³) per call in 2D (without the area correction below), isotropically to leading order (the 5-point L is isotropic
-/// to O(h²) in its leading term, so a circle stays a circle). Why bubbles needs it: docs/bubbles.md
-/// (the surface-tension coupling has an unstable grid-scale mode that nothing else damps).
-/// With interface_width w > 0 (cells) it is made area-neutral: the δ_w-weighted mean m of L²φ over
-/// the interface is added back, φ ← φ − s/(16D²)(L²φ − m), so the zero level does not move on
-/// average (m: per-row sums added in row order, the same at any thread count).
-/// `work`: one component with ≥ 1 ghost layer; phi needs ≥ 1 ghost layer; both filled here.
+///   φ ← φ − s/(16D²) (L²φ − m),   Lφ_i = Σ_d (φ_{i+e_d} − 2φ_i + φ_{i−e_d})   (index units).
+/// L's symbol is −4 Σ_d sin²(k_d h/2): strength s ∈ [0, 1] multiplies the highest mode (−1, −1, …)ⁱ
+/// by 1 − s (s = 1 removes it), the 2h mode of one axis by 1 − s/D², a smooth mode by
+/// 1 − O(s (kh)⁴). On a signed distance L²φ = h⁴Δ²φ + O(h⁶) (Δ²r = 1/r³ in 2D), isotropic to
+/// leading order: with m = 0 a circle stays a circle and moves out by s h⁴/(64 R³) per call (2D).
+/// With interface_eps > 0 (a length), m is the δ_ε-weighted mean of L²φ over the interface, so the
+/// zero level does not move on average (area-neutral; one m for all components). Why bubbles needs
+/// it: docs/bubbles.md (the surface-tension coupling has a grid-scale mode nothing else damps).
+/// `work`: 2 components with ≥ 1 ghost layer (Lφ, L²φ); phi needs ≥ 1 ghost layer.
 template <int D>
-void biharmonic_filter(const Grid<D>& g, const MeshView<D>& phi, int c, const std::type_identity_t<GhostRules<D>>& rules,
-                       double strength, double interface_width, const MeshView<D>& work);
+void biharmonic_filter(const MeshView<D>& phi, int c, const std::type_identity_t<GhostRules<D>>& rules, double strength,
+                       double interface_eps, const MeshView<D>& work);
 
 struct RedistanceOptions {
     std::string_view stencil = "lambda42"; ///< interpolant of φ (kernels/stencil.hpp names)

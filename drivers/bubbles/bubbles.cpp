@@ -240,7 +240,7 @@ class Bubbles final : public Simulation {
         m_w0.reset(m_grid, 1, 0);
         if (m_viscosity) m_mac.reset(m_grid, 7, 0);
         if (m_tension && m_kappa_interface) m_kext.reset(m_grid, 1, 3);
-        if (m_filter > 0) m_filter_work.reset(m_grid, 1, 1);
+        if (m_filter > 0) m_filter_work.reset(m_grid, 2, 1);
         if (m_baroclinic) {
             m_chi.reset(m_grid, 1, 0);
             m_chi_prev.reset(m_grid, 1, 0);
@@ -285,7 +285,7 @@ class Bubbles final : public Simulation {
         }
         if (m_filter > 0) {
             auto t = m_timers.scope("filter");
-            biharmonic_filter<2>(m_grid, m_q.view(), QPHI, m_rule_phi, m_filter, m_eps / min_h(), m_filter_work.view());
+            biharmonic_filter<2>(m_q.view(), QPHI, m_rule_phi, m_filter, m_eps, m_filter_work.view());
         }
         if (has_sources && !sources_first) sources(dt, false);
         if (m_redist_every > 0 && (m_step + 1) % m_redist_every == 0) {
@@ -1219,9 +1219,8 @@ class Bubbles final : public Simulation {
     std::vector<TileRange> m_tiles;
     bool m_lattice = false, m_stage1 = false, m_geo_valid = false;
     std::vector<AlignedBuffer<real>> m_k;
-    MeshField<2> m_filter_work;
     MeshField<2> m_q, m_ws, m_u, m_psi, m_grad, m_geo, m_rho_link, m_mu_cell, m_rfix, m_rhs, m_tmp, m_S, m_w0, m_mac, m_chi, m_adv,
-        m_ones, m_pres, m_chi_prev, m_kext;
+        m_ones, m_pres, m_chi_prev, m_kext, m_filter_work;
     std::vector<MeshField<2>> m_ks;
     GhostRules<2> m_rule_w_fold{}, m_rule_w_fd{}, m_rule_phi{}, m_rule_psi{};
     std::array<GhostRules<2>, 2> m_rule_u{};

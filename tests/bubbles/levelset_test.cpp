@@ -1,5 +1,6 @@
 // kernels/levelset: smoothed Heaviside/delta, curvature, closest-point redistancing (with and
-// without area preservation), extension along normals, phase measures and components.
+// without area preservation), extension along normals, phase measures and components, the
+// biharmonic filter.
 #include "kernels/levelset.hpp"
 
 #include "support.hpp"
@@ -186,4 +187,47 @@ TEST(LevelSet, ComponentsAreLabelled) {
     const auto tot = measure_phase(g, m.view(), 0, nullptr, 0, &lab, 3, &pc);
     EXPECT_NEAR(pc[0].area + pc[1].area + pc[2].area, tot.area, 1e-14); // the parts add up
     EXPECT_NEAR(pc[0].area, pc[1].area, 1e-12);                          // mirror images
+}
+
+TEST(LevelSet, BiharmonicFilterRemovesTheCheckerboardAndKeepsTheArea) {
+    // Periodic 32² mesh: a checkerboard (−1)^(i+j) on two smooth Fourier modes. s = 1 removes the
+    // checkerboard exactly (its L² eigenvalue is 64 in 2D) and scales each smooth mode by
+    // 1 − λ²/64, λ its L eigenvalue (kernels/levelset.hpp).
+    const auto g = Grid<2>::make({32, 32}, {0.0, 0.0}, {1.0, 1.0}, {true, true});
+    MeshField<2> phi(g, 1, 1), work(g, 2, 1);
+    GhostRules<2> periodic{};
+    for (auto& side : periodic) side = {Ghost::periodic, Ghost::periodic};
+    const auto smooth = [&](int i, int j) { return 0.3 * std::cos(2 * pi * i / 32.0) + 0.1 * std::sin(2 * pi * j / 32.0); };
+    for_each_node<2>(g.n, [&](const Index<2>& i) { phi.view().at(0, i) = real(smooth(i[0], i[1]) + ((i[0] + i[1]) % 2 ? 1 : -1)); });
+    biharmonic_filter<2>(phi.view(), 0, periodic, 1.0, 0.0, work.view());
+    double checker = 0, smooth_change = 0;
+    const double lk = 4 * std::pow(std::sin(pi / 32), 2); // −symbol of L for the smooth modes (kh = 2π/32)
+    for_each_node<2>(g.n, [&](const Index<2>& i) {
+        // the smooth modes are multiplied by 1 − (L symbol)²/64: the residual against that is round-off
+        const double expect = 0.3 * std::cos(2 * pi * i[0] / 32.0) * (1 - lk * lk / 64) +
+                              0.1 * std::sin(2 * pi * i[1] / 32.0) * (1 - lk * lk / 64);
+        checker = std::max(checker, std::abs(phi.view().at(0, i) - expect));
+        smooth_change = std::max(smooth_change, std::abs(phi.view().at(0, i) - smooth(i[0], i[1])));
+    });
+    EXPECT_LT(checker, 1e-12);      // the checkerboard is gone, the smooth modes scaled exactly
+    EXPECT_LT(smooth_change, 1e-4); // and they barely move: (kh)⁴/64 ≈ 2.4e-4 relative at 32 points a wave
+
+    // A circle's signed distance (R = 0.2, 64², walls): without the correction the zero level moves
+    // out (the area grows by ≈ 2πR · s h⁴/(64R³) per call), with it the area stays to round-off.
+    const auto b = box(64);
+    GhostRules<2> walls{};
+    for (auto& side : walls) side = {Ghost::even, Ghost::even};
+    MeshField<2> c0(b, 1, 1), c1(b, 1, 1), w(b, 2, 1);
+    fill(b, c0, [](double x, double y) { return circle(x, y, 0.5, 0.5, 0.2); });
+    fill(b, c1, [](double x, double y) { return circle(x, y, 0.5, 0.5, 0.2); });
+    const double a0 = measure_phase(b, c0.view(), 0, nullptr, 0).area;
+    for (int k = 0; k < 100; ++k) {
+        biharmonic_filter<2>(c0.view(), 0, walls, 0.5, 0.0, w.view());
+        biharmonic_filter<2>(c1.view(), 0, walls, 0.5, 1.5 * b.h[0], w.view());
+    }
+    const double plain = measure_phase(b, c0.view(), 0, nullptr, 0).area / a0 - 1;
+    const double neutral = measure_phase(b, c1.view(), 0, nullptr, 0).area / a0 - 1;
+    std::printf("  100 filters, circle R = 0.2 at 64²: area change %.2e plain, %.2e area-neutral\n", plain, neutral);
+    EXPECT_GT(plain, 1e-6); // measured 5.86e-5; predicted 100 · 2 s h⁴/(64 R⁴) = 5.8e-5
+    EXPECT_LT(std::abs(neutral), 0.05 * plain); // measured 7.5e-9: 8000× less
 }
