@@ -275,6 +275,7 @@ Index<D> unlinear(const Grid<D>& g, std::size_t k) {
 template <int D>
 struct CutCells {
     std::vector<std::uint8_t> cut;    ///< per cell (indexed by its lowest corner node)
+    std::vector<int> seed_of;         ///< per cell: its seed index, or −1
     std::vector<std::array<double, D>> seed;
     std::vector<int> nearest;         ///< per node: seed index or −1
     std::vector<double> d2;           ///< per node: squared distance to that seed
@@ -282,6 +283,7 @@ struct CutCells {
     CutCells(const Grid<D>& g, const MeshView<D>& phi, int c, double reach) {
         const std::size_t N = g.nodes();
         cut.assign(N, 0);
+        seed_of.assign(N, -1);
         nearest.assign(N, -1);
         d2.assign(N, 1e300);
         std::deque<std::size_t> queue;
@@ -303,6 +305,7 @@ struct CutCells {
             if (!(neg && pos)) continue;
             cut[k] = 1;
             const int id = int(seed.size());
+            seed_of[k] = id;
             seed.push_back(centre);
             for (int m = 0; m < (1 << D); ++m) {
                 Index<D> j = i;
@@ -420,8 +423,8 @@ void preserve_component_areas(const Grid<D>& g, const MeshView<D>& phi, int c, c
         for (const auto& b : before) total0 += b.area;
         double h = std::min(g.h[0], g.h[1]);
         // Newton on each component's area A(φ + δ) ≈ A + δ P: converges quadratically; stop once
-        // every component is within 1e-12 relative (at most four passes).
-        for (int pass = 0; pass < 4; ++pass) {
+        // every component is within 1e-12 relative (at most eight passes).
+        for (int pass = 0; pass < 8; ++pass) {
             for_each_node<2>(g.n, [&](const Index<2>& i) { w.at(0, i) = fresh[std::size_t(i[1]) * g.n[0] + i[0]]; });
             // the new field's components, identified through the node attribution (topology may
             // not change in a redistancing: a node inside keeps its sign)
@@ -481,6 +484,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                 std::ptrdiff_t k = 0, s = 1;
                 for (int d = 1; d < D; ++d) k += row[d] * s, s *= g.n[d];
                 RowReport& rep = rr[std::size_t(k)];
+                std::vector<std::pair<double, int>> candidates;
                 Index<D> i = row;
                 for (i[0] = 0; i[0] < g.n[0]; ++i[0]) {
                     const double p0 = phi.at(c, i);
@@ -495,52 +499,123 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                     } else if (sid >= 0) {
                         // Newton on the optimality system of min ½|y − x|² subject to φ(y) = 0:
                         // y − x + λ∇φ(y) = 0, φ(y) = 0 (quadratic convergence; the Hessian of the
-                        // interpolant is exact), from the centre of the nearest cut cell, steps
-                        // limited to one cell; the result must lie by a cut cell
+                        // interpolant is exact), steps limited to one cell; a converged point must
+                        // lie by a cut cell and be no farther than the nearest cut cell's centre.
+                        // Two starts: the node's own projection x − φ∇φ/|∇φ|² (local data only, so
+                        // mirror nodes start at mirror points and a symmetric φ stays symmetric),
+                        // and the centre of the nearest cut cell (which of two equidistant cells
+                        // is "nearest" is a tie broken by scan order); the nearer result wins. A
+                        // node no start resolves keeps the seed distance.
                         ++rep.band;
-                        std::array<double, D> y = cells.seed[std::size_t(sid)];
-                        for (int d = 0; d < D; ++d) // the image of the seed nearest to x
-                            if (g.periodic[d]) y[d] = x[d] - (x[d] - y[d] - g.length(d) * std::round((x[d] - y[d]) / g.length(d)));
-                        double lambda = 0;
-                        bool ok = false;
-                        for (int it = 0; it < opt.max_iterations; ++it) {
-                            std::array<double, D> gy;
-                            std::array<double, D * D> Hy;
-                            const double v = sample_extended<S, D>(g, phi, c, y, gy, Hy);
-                            if (it == 0) {
-                                double g2 = 0, xg = 0;
-                                for (int d = 0; d < D; ++d) g2 += gy[d] * gy[d], xg += (x[d] - y[d]) * gy[d];
-                                if (!(g2 > 0)) break;
-                                lambda = xg / g2;
+                        const double seed_dist = std::sqrt(cells.d2[lin]);
+                        auto closest = [&](std::array<double, D> y, double& dist) {
+                            double lambda = 0;
+                            bool ok = false;
+                            for (int it = 0; it < opt.max_iterations; ++it) {
+                                std::array<double, D> gy;
+                                std::array<double, D * D> Hy;
+                                const double v = sample_extended<S, D>(g, phi, c, y, gy, Hy);
+                                if (it == 0) {
+                                    double g2 = 0, xg = 0;
+                                    for (int d = 0; d < D; ++d) g2 += gy[d] * gy[d], xg += (x[d] - y[d]) * gy[d];
+                                    if (!(g2 > 0)) break;
+                                    lambda = xg / g2;
+                                }
+                                std::array<double, (D + 1) * (D + 1)> M{};
+                                std::array<double, D + 1> r{};
+                                for (int a = 0; a < D; ++a) {
+                                    for (int b2 = 0; b2 < D; ++b2) M[a * (D + 1) + b2] = (a == b2 ? 1.0 : 0.0) + lambda * Hy[a * D + b2];
+                                    M[a * (D + 1) + D] = gy[a];
+                                    M[D * (D + 1) + a] = gy[a];
+                                    r[a] = -(y[a] - x[a] + lambda * gy[a]);
+                                }
+                                r[D] = -v;
+                                if (!solve_small<D + 1>(M, r)) break;
+                                double step2 = 0;
+                                for (int d = 0; d < D; ++d) step2 += r[d] * r[d];
+                                const double lim = step2 > h * h ? h / std::sqrt(step2) : 1.0;
+                                for (int d = 0; d < D; ++d) y[d] += lim * r[d];
+                                lambda += lim * r[D];
+                                if (step2 < tol * tol) {
+                                    ok = true;
+                                    break;
+                                }
                             }
-                            std::array<double, (D + 1) * (D + 1)> M{};
-                            std::array<double, D + 1> r{};
-                            for (int a = 0; a < D; ++a) {
-                                for (int b2 = 0; b2 < D; ++b2) M[a * (D + 1) + b2] = (a == b2 ? 1.0 : 0.0) + lambda * Hy[a * D + b2];
-                                M[a * (D + 1) + D] = gy[a];
-                                M[D * (D + 1) + a] = gy[a];
-                                r[a] = -(y[a] - x[a] + lambda * gy[a]);
-                            }
-                            r[D] = -v;
-                            if (!solve_small<D + 1>(M, r)) break;
-                            double step2 = 0;
-                            for (int d = 0; d < D; ++d) step2 += r[d] * r[d];
-                            const double lim = step2 > h * h ? h / std::sqrt(step2) : 1.0;
-                            for (int d = 0; d < D; ++d) y[d] += lim * r[d];
-                            lambda += lim * r[D];
-                            if (step2 < tol * tol) {
-                                ok = true;
-                                break;
+                            double dist2 = 0;
+                            for (int d = 0; d < D; ++d) dist2 += (x[d] - y[d]) * (x[d] - y[d]);
+                            dist = std::sqrt(dist2);
+                            return ok && dist <= seed_dist + slack && cells.near_cut(g, y);
+                        };
+                        double dist = 0;
+                        bool found = false;
+                        {
+                            std::array<double, D> gx;
+                            std::array<double, D * D> Hx;
+                            const double v = sample_extended<S, D>(g, phi, c, x, gx, Hx);
+                            double g2 = 0;
+                            for (int d = 0; d < D; ++d) g2 += gx[d] * gx[d];
+                            if (g2 > 1e-12) {
+                                std::array<double, D> y;
+                                for (int d = 0; d < D; ++d) y[d] = x[d] - v * gx[d] / g2;
+                                found = closest(y, dist);
                             }
                         }
-                        double dist2 = 0;
-                        for (int d = 0; d < D; ++d) dist2 += (x[d] - y[d]) * (x[d] - y[d]);
-                        if (ok && std::sqrt(dist2) <= std::sqrt(cells.d2[lin]) + slack && cells.near_cut(g, y)) {
-                            out = sign * std::min(std::sqrt(dist2), band);
+                        auto try_seed = [&](int s2) {
+                            std::array<double, D> y = cells.seed[std::size_t(s2)];
+                            for (int d = 0; d < D; ++d) // the image of the seed nearest to x
+                                if (g.periodic[d]) y[d] = x[d] - (x[d] - y[d] - g.length(d) * std::round((x[d] - y[d]) / g.length(d)));
+                            double d2 = 0;
+                            if (closest(y, d2) && (!found || d2 < dist)) dist = d2, found = true;
+                        };
+                        if (std::abs(p0) > opt.unique_band * h) {
+                            // Beyond unique_band cells a node may sit near the medial axis, where
+                            // Newton converges to whichever of several nearly equidistant points
+                            // its start favours: every cut cell that can hold the closest point
+                            // (centre within the seed distance + 2 half-diagonals) is a start and
+                            // the smallest distance wins. The set is defined by distances alone,
+                            // so mirror nodes get mirror sets and a symmetric φ stays symmetric.
+                            const double reach = seed_dist + 2 * slack, reach2 = reach * reach;
+                            std::array<int, D> r;
+                            int boxes = 1;
+                            for (int d = 0; d < D; ++d) r[d] = int(std::ceil(reach / g.h[d])) + 1, boxes *= 2 * r[d] + 1;
+                            std::vector<std::pair<double, int>>& cand = candidates;
+                            cand.clear();
+                            for (int m = 0; m < boxes; ++m) { // the cells whose centre can be in reach
+                                Index<D> j = i;
+                                int mm = m;
+                                bool inside = true;
+                                for (int d = 0; d < D; ++d) {
+                                    j[d] += mm % (2 * r[d] + 1) - r[d];
+                                    mm /= 2 * r[d] + 1;
+                                    if (g.periodic[d]) j[d] = ((j[d] % g.n[d]) + g.n[d]) % g.n[d];
+                                    else inside = inside && j[d] >= 0 && j[d] < g.n[d];
+                                }
+                                if (!inside) continue;
+                                const int s2 = cells.seed_of[linear<D>(g, j)];
+                                if (s2 < 0) continue;
+                                const double e = CutCells<D>::dist2(g, i, cells.seed[std::size_t(s2)]);
+                                if (e <= reach2) cand.emplace_back(std::sqrt(e), s2);
+                            }
+                            // nearest first; a cell whose centre is farther than the best distance
+                            // plus its half-diagonal cannot hold a closer point
+                            std::sort(cand.begin(), cand.end());
+                            for (const auto& [e, s2] : cand) {
+                                if (found && e - slack > dist) break;
+                                try_seed(s2);
+                            }
                         } else {
-                            // the seed distance bounds the true one from above to within a cell
-                            ++rep.fallback;
-                            out = sign * std::min(std::sqrt(cells.d2[lin]), band);
+                            // both starts, the nearer result: a start on the far side of a feature
+                            // a few cells thin (B3's skirts) can converge to the far interface
+                            // within the acceptance slack, and that thickens the feature
+                            try_seed(sid);
+                        }
+                        if (found) {
+                            out = sign * std::min(dist, band);
+                        } else {
+                            // the seed distance bounds the true one from above to within a cell;
+                            // beyond the band both are clipped to it, and that is no failure
+                            if (seed_dist < band) ++rep.fallback;
+                            out = sign * std::min(seed_dist, band);
                         }
                     }
                     if (std::abs(p0) < 2 * h) rep.change = std::max(rep.change, std::abs(out - p0));
@@ -753,6 +828,31 @@ void biharmonic_filter(const MeshView<D>& phi, int c, const std::type_identity_t
         const real* l2 = work.comp(1) + work.offset(row);
         for (int i = 0; i < phi.n[0]; ++i) p[i] = real(p[i] - beta * (l2[i] - m));
     });
+}
+
+double restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int c, double target) {
+    require(target > 0, "restore_phase_area", "target area ", target, " (must be > 0)");
+    auto shift = [&](double d) {
+        for_each_row<2>(g.n, [&](const Index<2>& row) {
+            real* p = phi.comp(c) + phi.offset(row);
+            for (int i = 0; i < g.n[0]; ++i) p[i] = real(p[i] - d);
+        });
+    };
+    double delta = 0, prev_delta = 0, prev_area = 0;
+    for (int pass = 0; pass < 8; ++pass) {
+        const PhaseMeasures m = measure_phase(g, phi, c, nullptr, 0);
+        if (std::abs(m.area - target) <= 1e-12 * target || !(m.perimeter > 0)) break;
+        double slope = m.perimeter;
+        if (pass > 0 && delta != prev_delta) {
+            const double s = (m.area - prev_area) / (delta - prev_delta);
+            if (s > 0.1 * m.perimeter && s < 10 * m.perimeter) slope = s;
+        }
+        const double step = (target - m.area) / slope;
+        prev_delta = delta, prev_area = m.area;
+        delta += step;
+        shift(step);
+    }
+    return delta;
 }
 
 #define PMF_INSTANTIATE(D)                                                                                           \

@@ -12,9 +12,13 @@
 // the even image), and for every node x with |φ|/|∇φ| < newton_band·h the closest point y of the
 // zero level of the interpolant is found by Newton's method on the optimality system of
 // min ½|y − x|² subject to φ(y) = 0, i.e. y − x + λ∇φ(y) = 0, φ(y) = 0 (exact Hessian of the
-// interpolant, steps limited to one cell), from y₀ = x − φ(x) n(x); then φ(x) ← sign(φ(x)) |x − y|.
+// interpolant, steps limited to one cell), from y₀ = x − φ∇φ/|∇φ|² (the node's own projection),
+// else from the centre of its nearest cut cell; beyond unique_band·h every cut cell that can hold
+// the closest point is a start and the nearest result wins (near a medial axis several stationary
+// points are nearly equidistant, and which cut cell is "nearest" among equidistant ones is a tie
+// broken by scan order: a single start broke mirror symmetry); then φ(x) ← sign(φ(x)) |x − y|.
 // With preserve_area (2D), each component k of {φ < 0} gets φ ← φ + δ_k on the nodes whose
-// closest point lies on it, δ_k = (A_k(new) − A_k(old))/P_k (two passes): the closest points of
+// closest point lies on it, δ_k = (A_k(new) − A_k(old))/P_k (Newton passes): the closest points of
 // the Λ4,2 interpolant widen features thinner than a few cells (its undershoot at the kinks of a
 // distance function), which repeated redistancing would turn into a growth of thin skirts.
 // Farther nodes keep their value, clipped at ±band·h: φ is a signed distance near the
@@ -24,7 +28,7 @@
 // per pseudo-time and loses area. Where Newton fails (no convergence in max_iterations, or a
 // closest point farther than its nearest cut cell allows) the node takes the distance to the
 // centre of its nearest cut cell, an upper bound within half a cell diagonal (counted in the
-// report). Those fallbacks are where a mirror-symmetric φ loses its symmetry (docs/bubbles.md).
+// report; beyond the band, where both are clipped, it is not a failure).
 //
 // Phase measures (2D): each cell is split into four triangles through its centre (φ and the
 // field there: the mean of the corners, which keeps the mirror symmetries of the mesh); φ and f
@@ -84,6 +88,8 @@ struct RedistanceOptions {
     double band = 8;                       ///< φ is clipped at ± band cells
     double newton_band = 64;               ///< closest points for |φ|/|∇φ| < min(this, band) cells; farther
                                            ///< nodes keep |φ| clamped into [newton_band, band] cells
+    double unique_band = 3;                ///< within this many cells the first converged closest point
+                                           ///< is taken; beyond, the nearest from every cut cell in reach
     int max_iterations = 50;               ///< Newton steps per node
     double tolerance = 1e-10;              ///< Newton stop: |step| < tolerance·h
     bool preserve_area = false;            ///< 2D: restore the area of each component of {φ < 0}
@@ -114,6 +120,14 @@ struct PhaseMeasures {
     double x = 0, y = 0; ///< first moments ∫x, ∫y
     double f = 0;        ///< ∫ of the field passed to measure_phase (0 without one)
 };
+
+/// Restores the area of the phase {φ < 0} (2D) to `target` by one uniform shift, φ ← φ − δ on the
+/// interior nodes (a global volume correction of the level set; Sussman & Puckett 2000 use the
+/// same constraint). δ solves A(φ − δ) = target, A the piecewise-linear area of measure_phase:
+/// Newton with the slope dA/dδ = perimeter (exact when |∇φ| = 1), then secant steps, until
+/// |A − target| ≤ 1e-12 target (at most 8 passes). Returns δ (a length; > 0 grows the phase).
+/// A uniform shift keeps every symmetry of φ and moves each component by the same distance.
+double restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int c, double target);
 
 /// Labels the 4-connected components of {φ < 0}: label[node] = 0, 1, … (scan order of their first
 /// node), −1 outside; returns the number of components.

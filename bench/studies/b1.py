@@ -82,10 +82,14 @@ def main():
             m = s["metrics"]
             drift = m["area_drift_before_merge"]
             rows.append({"scene": scene, "cells": n, "t_merge": m["t_merge"], "area_drift_lower": drift[0],
-                         "area_drift_upper": drift[1], "max_asymmetry": m["max_asymmetry"],
+                         "area_drift_upper": drift[1], "phase_area_drift": m["max_area_drift"],
+                         "area_correction_sum": m.get("area_correction_sum", 0.0),
+                         "max_asymmetry_before_merge": m.get("max_asymmetry_before_merge", 0.0),
+                         "max_asymmetry": m["max_asymmetry"],
                          "max_velocity": m["max_velocity_seen"], "steps": s.get("steps", ""), "wall_s": round(wall, 1)})
             print(f"{scene:24s} {n:4d}×{2 * n:<4d} t_merge {m['t_merge']:.3f}  area before merger {drift[0]:+.2e} "
-                  f"{drift[1]:+.2e}  asymmetry {m['max_asymmetry']:.2e}  max|u| {m['max_velocity_seen']:.2f}  {wall:.0f} s",
+                  f"{drift[1]:+.2e}  phase {m['max_area_drift']:.1e}  asymmetry before/after {m.get('max_asymmetry_before_merge', 0.0):.1e}"
+                  f"/{m['max_asymmetry']:.1e}  max|u| {m['max_velocity_seen']:.2f}  {wall:.0f} s",
                   flush=True)
             if n == a.picture:
                 pics.append((out, label))

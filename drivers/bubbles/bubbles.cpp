@@ -60,6 +60,11 @@
 //               (a static drop with B1's fluids goes from max|u| 3e-5 to 0.16 by t = 0.5): M'4
 //               remeshing and the centred κ leave φ's 2h modes undamped and unseen. With s = ½
 //               that drop stays at 5e-5 to t = 1, area within 1e-5 (docs/bubbles.md).
+//   area        numerics.area_correction = "phase": φ −= δ, one uniform shift that restores the
+//               initial area of {φ < 0} (kernels::restore_phase_area). Left alone the area drifts
+//               at ~5 %/time unit at 64x128 on B1 (2 % at 128x256), independently of Δt, from
+//               where the velocity varies across the smoothed interface (docs/bubbles.md); δ is
+//               reported (diagnostics area_correction, in cells).
 //   geometry    H, ρ, μ, faces β, ν, f_σ/ρ, κ — once per step: φ is frozen during the sources
 //   sources     dω/dt on the mesh by the scene's RK, u, p recomputed per stage (pressure, sources)
 //   redistance  every numerics.redistance_every steps: closest-point redistancing of φ on the mesh
@@ -207,6 +212,7 @@ class Bubbles final : public Simulation {
         m_eps = s.get_real("numerics.interface_width") * min_h();
         m_redist_every = int(s.get_int("numerics.redistance_every"));
         m_filter = s.get_real("numerics.level_set_filter");
+        m_area_fix = s.get_string("numerics.area_correction") == "phase";
         m_redist.band = s.get_real("numerics.redistance_band");
         m_redist_stencil = s.get_string("numerics.redistance_stencil");
         m_kappa_interface = s.get_string("numerics.curvature") == "interface";
@@ -287,6 +293,13 @@ class Bubbles final : public Simulation {
             auto t = m_timers.scope("filter");
             biharmonic_filter<2>(m_q.view(), QPHI, m_rule_phi, m_filter, m_eps, m_filter_work.view());
         }
+        if (m_area_fix) {
+            auto t = m_timers.scope("area");
+            const double d = restore_phase_area(m_grid, m_q.view(), QPHI, m_area0);
+            m_fix_last = d / min_h();
+            m_fix_max = std::max(m_fix_max, std::abs(m_fix_last));
+            m_fix_sum += d * m_meas.perimeter / m_area0;
+        }
         if (has_sources && !sources_first) sources(dt, false);
         if (m_redist_every > 0 && (m_step + 1) % m_redist_every == 0) {
             auto t = m_timers.scope("redistance");
@@ -320,7 +333,7 @@ class Bubbles final : public Simulation {
         for (std::size_t k = 0; k < m_area0_k.size() && m_area0_k.size() > 1; ++k) n.push_back("area_" + std::to_string(k + 1));
         n.insert(n.end(), {"max_velocity", "kinetic_energy", "circulation", "density_min", "density_max", "asymmetry",
                            "dt", "dt_capillary", "dt_viscous", "dt_lcfl", "pressure_iterations", "pressure_residual",
-                           "redistance_fallbacks"});
+                           "redistance_fallbacks", "area_correction"});
         return n;
     }
     std::vector<double> diagnostics() override {
@@ -334,7 +347,7 @@ class Bubbles final : public Simulation {
         if (m_area0_k.size() > 1)
             for (std::size_t k = 0; k < m_area0_k.size(); ++k) v.push_back(k < m_comp.size() ? m_comp[k].area : 0.0);
         v.insert(v.end(), {m_umax, m_kinetic, m_circulation, m_rho_lo, m_rho_hi, m_asym, m_dt, m_dt_cap, m_dt_visc, m_dt_lcfl,
-                           double(m_p_its), m_p_res, double(m_redist_fallback)});
+                           double(m_p_its), m_p_res, double(m_redist_fallback), m_fix_last});
         return v;
     }
 
@@ -369,6 +382,7 @@ class Bubbles final : public Simulation {
         }
         if (m_area0_k.size() > 1) {
             w.field("t_merge", m_t_merge);
+            if (!m_grid.periodic[0]) w.field("max_asymmetry_before_merge", m_asym_pre);
             w.key("area_drift_before_merge").begin_array();
             for (double d : m_drift_k) w.value(d);
             w.end_array();
@@ -379,6 +393,8 @@ class Bubbles final : public Simulation {
         w.field("max_velocity_seen", m_umax_seen);
         w.field("redistance_max_shift", m_redist_shift).field("redistance_fallbacks", double(m_redist_fallback));
         w.field("redistance_area_change_sum", m_redist_area).field("redistance_max_area_shift_cells", m_redist_delta);
+        if (m_area_fix) // what the correction put back: the drift without it, to first order
+            w.field("area_correction_max_cells", m_fix_max).field("area_correction_sum", m_fix_sum);
         w.field("pressure_iterations_mean", m_p_calls > 0 ? double(m_p_its_total) / double(m_p_calls) : 0.0);
         w.field("min_dt_capillary", m_min_dt[0]).field("min_dt_viscous", m_min_dt[1]).field("min_dt_lcfl", m_min_dt[2]);
         if (m_tension && m_baroclinic && !m_gravity && m_init == "bubbles" && m_radii.size() == 1) static_drop_metrics(w);
@@ -423,7 +439,8 @@ class Bubbles final : public Simulation {
         c.put<double>("bubbles.drift_k", m_drift_k);
         const double s[] = {m_area0, m_max_area_drift, m_t_merge, m_asym_max, m_rho_min_seen, m_rho_max_seen, m_umax_seen,
                             m_redist_shift, double(m_redist_fallback), double(m_p_its_total), double(m_p_calls), m_nu_eff,
-                            m_min_dt[0], m_min_dt[1], m_min_dt[2], m_last_tracked, m_redist_area, m_redist_delta};
+                            m_min_dt[0], m_min_dt[1], m_min_dt[2], m_last_tracked, m_redist_area, m_redist_delta,
+                            m_fix_last, m_fix_max, m_fix_sum, m_asym_pre};
         c.put<double>("bubbles.scalars", s);
     }
     void load(const Checkpoint& c) override {
@@ -442,6 +459,7 @@ class Bubbles final : public Simulation {
         m_p_its_total = long(s[9]), m_p_calls = long(s[10]), m_nu_eff = s[11];
         m_min_dt = {s[12], s[13], s[14]};
         m_last_tracked = s[15], m_redist_area = s[16], m_redist_delta = s[17];
+        m_fix_last = s[18], m_fix_max = s[19], m_fix_sum = s[20], m_asym_pre = s[21];
         m_stage1 = false;
         m_geo_valid = false;
         // the mesh image of the loaded particles, so that geometry() sees their φ
@@ -1114,6 +1132,7 @@ class Bubbles final : public Simulation {
         if (!m_grid.periodic[0]) m_asym_max = std::max(m_asym_max, m_asym);
         if (m_area0_k.size() > 1) {
             if (m_t_merge < 0 && m_components < int(m_area0_k.size())) m_t_merge = m_t;
+            if (m_t_merge < 0 && !m_grid.periodic[0]) m_asym_pre = std::max(m_asym_pre, m_asym);
             if (m_t_merge < 0)
                 for (std::size_t k = 0; k < m_area0_k.size() && k < m_comp.size(); ++k)
                     m_drift_k[k] = std::max(m_drift_k[k], std::abs(m_comp[k].area - m_area0_k[k]) / m_area0_k[k]);
@@ -1211,6 +1230,9 @@ class Bubbles final : public Simulation {
     std::vector<double> m_centres, m_radii, m_densities;
     int m_order = 4, m_redist_every = 0, m_ncarried = 2;
     double m_filter = 0; ///< numerics.level_set_filter
+    bool m_area_fix = false; ///< numerics.area_correction = "phase"
+    double m_fix_last = 0, m_fix_max = 0, m_fix_sum = 0; ///< its shift (cells) this step, max; Σ δP/A0
+    double m_asym_pre = 0;                                ///< max asymmetry before the merger
     double m_eps = 0, m_band = 0;
     RedistanceOptions m_redist;
     Reference m_reference;
@@ -1273,6 +1295,10 @@ DriverInfo bubbles_driver() {
     k = scene_key("numerics.level_set_filter", KeyType::real,
             "strength s of the biharmonic filter of the remeshed φ, φ −= s/64 L²φ (1: removes the checkerboard; 0: off)", 0.5);
     k.min = 0, k.max = 1;
+    s.add(k);
+    k = scene_key("numerics.area_correction", KeyType::string,
+            "phase: shift φ uniformly every step to keep the area of {φ < 0} at its initial value; none: off", std::string("phase"));
+    k.choices = {"phase", "none"};
     s.add(k);
     k = scene_key("numerics.redistance_every", KeyType::integer, "steps between redistancings of φ (0: never)", 10LL);
     k.min = 0;

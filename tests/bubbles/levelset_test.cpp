@@ -231,3 +231,54 @@ TEST(LevelSet, BiharmonicFilterRemovesTheCheckerboardAndKeepsTheArea) {
     EXPECT_GT(plain, 1e-6); // measured 5.86e-5; predicted 100 · 2 s h⁴/(64 R⁴) = 5.8e-5
     EXPECT_LT(std::abs(neutral), 0.05 * plain); // measured 7.5e-9: 8000× less
 }
+
+TEST(LevelSet, RestorePhaseAreaShiftsUniformlyToTheTarget) {
+    // A circle R = 0.2 (64 cells) grown by 0.3 h: restoring the area of the original circle must
+    // shift φ back by 0.3 h (up to the O(h²) difference between the piecewise-linear areas of the
+    // two circles) and reach the target to 1e-12 (the Newton/secant stop).
+    const Grid<2> g = box(64);
+    MeshField<2> m(g, 1, 1);
+    fill(g, m, [&](double x, double y) { return circle(x, y, 0.5, 0.5, 0.2); });
+    const double target = measure_phase(g, m.view(), 0, nullptr, 0).area;
+    fill(g, m, [&](double x, double y) { return circle(x, y, 0.5, 0.5, 0.2) - 0.3 * g.h[0]; });
+    const double delta = restore_phase_area(g, m.view(), 0, target);
+    const double after = measure_phase(g, m.view(), 0, nullptr, 0).area;
+    std::printf("  restore_phase_area: δ = %.6f h, area error %.2e\n", delta / g.h[0], after / target - 1);
+    EXPECT_NEAR(after / target, 1.0, 1e-11);          // the stop is 1e-12 relative
+    EXPECT_NEAR(delta / g.h[0], -0.3, 1e-3);          // the shift undoes the growth (measured to 1e-5)
+    double spread = 0; // uniform: the result is the grown field minus δ at every node
+    for_each_node<2>(g.n, [&](const Index<2>& i) {
+        spread = std::max(spread, std::abs(m.at(0, i) - (circle(g.x(0, i[0]), g.x(1, i[1]), 0.5, 0.5, 0.2) - 0.3 * g.h[0] - delta)));
+    });
+    EXPECT_LE(spread, 1e-12);
+}
+
+TEST(LevelSet, RedistanceKeepsAMirrorSymmetricFieldSymmetric) {
+    // Two bubbles on the axis x = 1/2, a thin gap between them, one of them squashed (B1 near its
+    // merger, 64 cells): the field is mirror-symmetric to the last bit (a function of |x − ½|).
+    // Near the medial axes (the gap, the bubble centres) Newton from the nearest cut cell reaches
+    // whichever of nearly equidistant points its start favours, and which cut cell is "nearest"
+    // among equidistant ones is decided by scan order; the redistancing must not let that break
+    // the symmetry beyond round-off. (A property check: this static field also stays symmetric
+    // with the former single start; the failure it guards against appeared in transported fields,
+    // and BubblesMerge.SurfaceTensionAreaAndSymmetryBeforeTheMerger is the test that shows it.)
+    const Grid<2> g = box(64);
+    MeshField<2> m(g, 1, 4);
+    const double band = 8 * g.h[0];
+    auto shape = [&](double x, double y) {
+        const double ax = std::abs(x - 0.5);
+        const double lower = std::hypot(ax / 1.4, (y - 0.32) / 0.8) * 0.8 - 0.14; // squashed, not a distance
+        const double upper = std::hypot(ax, y - 0.66) - 0.15;
+        return std::clamp(std::min(lower, upper), -band, band);
+    };
+    // plus a round-off-sized asymmetric perturbation, as a transported field carries: the
+    // distances to mirror cut cells then tie differently
+    fill(g, m, [&](double x, double y) { return shape(x, y) * (1 + 1e-14 * std::sin(97 * x + 31 * y)); });
+    const auto rep = redistance<2>(g, m.view(), 0, ghost_rules(g, Ghost::even));
+    double asym = 0;
+    const int nx = g.n[0];
+    for_each_node<2>(g.n, [&](const Index<2>& i) { asym = std::max(asym, std::abs(m.at(0, i) - m.at(0, {nx - 1 - i[0], i[1]}))); });
+    std::printf("  mirror difference after redistancing %.2e h (band nodes %zu, fallbacks %zu)\n", asym / g.h[0], rep.band_nodes,
+                rep.fallback);
+    EXPECT_LE(asym, 1e-9 * g.h[0]); // the perturbation, round-off and the Newton stop (1e-10 h)
+}

@@ -1,0 +1,51 @@
+// drivers/bubbles B1 (BENCHMARKS.md, the seed's Fig. 2): two bubbles on the axis x = 1/2 rise and
+// merge, at 64x128 (the scene is 128x256). What is checked is what the issue asks of B1: the area
+// of each phase conserved to 1e-3 before the merger, and left-right symmetry to 1e-8 for the
+// symmetric set-up. The area holds by numerics.area_correction = "phase" (a uniform shift of φ per
+// step); the test bounds that shift too, so a scheme that drifts cannot hide behind it. Measured
+// figures beside each assertion; docs/bubbles.md has the uncorrected drift and the per-bubble areas.
+#include "driver_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using pmf::test::run_scene;
+
+TEST(BubblesMerge, SurfaceTensionAreaAndSymmetryBeforeTheMerger) {
+    const auto r = run_scene("drivers/scenes/two_bubbles.toml",
+                             {"mesh.cells=[64, 128]", "time.end=1.6", "output.pictures=[]", "output.fields=[]"});
+    const double tm = r.metric("t_merge"), area = r.metric("max_area_drift");
+    const double fix = r.metric("area_correction_max_cells"), fixsum = r.metric("area_correction_sum");
+    const double asym = r.metric("max_asymmetry_before_merge"), asym_all = r.metric("max_asymmetry");
+    std::printf("B1 sigma = 0.05, 64x128: t_merge %.3f, max area drift %.2e (correction: max %.4f cells/step, "
+                "sum %+.2e), asymmetry before the merger %.2e, to t = 1.6 %.2e\n",
+                tm, area, fix, fixsum, asym, asym_all);
+    EXPECT_GT(tm, 1.0);  // they merge inside the run: measured 1.311
+    EXPECT_LT(tm, 1.6);
+    EXPECT_LE(area, 1e-3);  // the issue's bound; measured 7e-9 (the redistancing's per-bubble Newton)
+    EXPECT_LE(fix, 0.05);   // the correction stays a small fraction of a cell per step: measured 0.021
+    EXPECT_LE(asym, 1e-8);  // the issue's bound; measured 8.3e-10 (projection to 1e-10, mirror-safe redistancing)
+    EXPECT_LE(asym_all, 1e-6); // after the merger too: measured 8.2e-8
+    EXPECT_GE(r.metric("density_min"), 0.02 - 1e-12); // ρ from H(φ): within the phase values
+    EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
+}
+
+TEST(BubblesMerge, WithoutSurfaceTensionTheAreaHolds) {
+    // No surface tension: the lower bubble pierces the upper one at t ≈ 0.42 and the pair rolls
+    // up. The area is held as above; the symmetry is not asserted: the film between the bubbles
+    // thins to a cell before it breaks, and the closest points inside it have two nearly
+    // equidistant candidates (measured 5e-3 to 4e-2 before the merger; docs/bubbles.md).
+    const auto r = run_scene("drivers/scenes/two_bubbles_no_tension.toml",
+                             {"mesh.cells=[64, 128]", "time.end=0.6", "output.pictures=[]", "output.fields=[]"});
+    const double tm = r.metric("t_merge"), area = r.metric("max_area_drift"), fix = r.metric("area_correction_max_cells");
+    std::printf("B1 sigma = 0, 64x128: t_merge %.3f, max area drift %.2e, correction max %.4f cells/step, "
+                "asymmetry before the merger %.2e\n",
+                tm, area, fix, r.metric("max_asymmetry_before_merge"));
+    EXPECT_GT(tm, 0.3); // measured 0.422
+    EXPECT_LT(tm, 0.6);
+    EXPECT_LE(area, 1e-3); // measured 1e-6
+    EXPECT_LE(fix, 0.05);  // measured 0.011
+    EXPECT_GE(r.metric("density_min"), 0.02 - 1e-12);
+    EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
+}
