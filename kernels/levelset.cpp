@@ -500,11 +500,9 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                         // Newton on the optimality system of min ½|y − x|² subject to φ(y) = 0:
                         // y − x + λ∇φ(y) = 0, φ(y) = 0 (quadratic convergence; the Hessian of the
                         // interpolant is exact), steps limited to one cell; a converged point must
-                        // lie by a cut cell and be no farther than the nearest cut cell's centre.
-                        // Two starts: the node's own projection x − φ∇φ/|∇φ|² (local data only, so
-                        // mirror nodes start at mirror points and a symmetric φ stays symmetric),
-                        // and the centre of the nearest cut cell (which of two equidistant cells
-                        // is "nearest" is a tie broken by scan order); the nearer result wins. A
+                        // lie by a cut cell and be no farther than the nearest cut cell's centre
+                        // allows. Starts: the node's own projection x − φ∇φ/|∇φ|² (local data; it
+                        // gives the pruning bound early), then the cut cells in reach (below). A
                         // node no start resolves keeps the seed distance.
                         ++rep.band;
                         const double seed_dist = std::sqrt(cells.d2[lin]);
@@ -567,13 +565,15 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                             double d2 = 0;
                             if (closest(y, d2) && (!found || d2 < dist)) dist = d2, found = true;
                         };
-                        if (std::abs(p0) > opt.unique_band * h) {
-                            // Beyond unique_band cells a node may sit near the medial axis, where
-                            // Newton converges to whichever of several nearly equidistant points
-                            // its start favours: every cut cell that can hold the closest point
-                            // (centre within the seed distance + 2 half-diagonals) is a start and
-                            // the smallest distance wins. The set is defined by distances alone,
-                            // so mirror nodes get mirror sets and a symmetric φ stays symmetric.
+                        {
+                            // every cut cell that can hold the closest point (centre within the seed
+                            // distance + 2 half-diagonals) is a start, nearest first, and the
+                            // smallest distance wins. Near a medial axis (bubble centres, the film
+                            // between two bubbles, a thin skirt) Newton converges to whichever of
+                            // several nearly equidistant points its start favours, and the nearest
+                            // cut cell is often one of two equidistant ones (a tie broken by scan
+                            // order); the set of starts is defined by distances alone, so mirror
+                            // nodes get mirror sets and a symmetric φ stays symmetric.
                             const double reach = seed_dist + 2 * slack, reach2 = reach * reach;
                             std::array<int, D> r;
                             int boxes = 1;
@@ -603,11 +603,6 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                                 if (found && e - slack > dist) break;
                                 try_seed(s2);
                             }
-                        } else {
-                            // both starts, the nearer result: a start on the far side of a feature
-                            // a few cells thin (B3's skirts) can converge to the far interface
-                            // within the acceptance slack, and that thickens the feature
-                            try_seed(sid);
                         }
                         if (found) {
                             out = sign * std::min(dist, band);

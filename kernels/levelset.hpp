@@ -12,11 +12,11 @@
 // the even image), and for every node x with |φ|/|∇φ| < newton_band·h the closest point y of the
 // zero level of the interpolant is found by Newton's method on the optimality system of
 // min ½|y − x|² subject to φ(y) = 0, i.e. y − x + λ∇φ(y) = 0, φ(y) = 0 (exact Hessian of the
-// interpolant, steps limited to one cell), from y₀ = x − φ∇φ/|∇φ|² (the node's own projection),
-// else from the centre of its nearest cut cell; beyond unique_band·h every cut cell that can hold
-// the closest point is a start and the nearest result wins (near a medial axis several stationary
-// points are nearly equidistant, and which cut cell is "nearest" among equidistant ones is a tie
-// broken by scan order: a single start broke mirror symmetry); then φ(x) ← sign(φ(x)) |x − y|.
+// interpolant, steps limited to one cell), from y₀ = x − φ∇φ/|∇φ|² (the node's own projection)
+// and from every cut cell that can hold the closest point, nearest first, keeping the smallest
+// distance (near a medial axis several stationary points are nearly equidistant, and which cut
+// cell is "nearest" among equidistant ones is a tie broken by scan order: a single start broke
+// mirror symmetry); then φ(x) ← sign(φ(x)) |x − y|.
 // With preserve_area (2D), each component k of {φ < 0} gets φ ← φ + δ_k on the nodes whose
 // closest point lies on it, δ_k = (A_k(new) − A_k(old))/P_k (Newton passes): the closest points of
 // the Λ4,2 interpolant widen features thinner than a few cells (its undershoot at the kinks of a
@@ -88,8 +88,6 @@ struct RedistanceOptions {
     double band = 8;                       ///< φ is clipped at ± band cells
     double newton_band = 64;               ///< closest points for |φ|/|∇φ| < min(this, band) cells; farther
                                            ///< nodes keep |φ| clamped into [newton_band, band] cells
-    double unique_band = 3;                ///< within this many cells the first converged closest point
-                                           ///< is taken; beyond, the nearest from every cut cell in reach
     int max_iterations = 50;               ///< Newton steps per node
     double tolerance = 1e-10;              ///< Newton stop: |step| < tolerance·h
     bool preserve_area = false;            ///< 2D: restore the area of each component of {φ < 0}

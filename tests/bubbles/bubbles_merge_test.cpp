@@ -23,10 +23,10 @@ TEST(BubblesMerge, SurfaceTensionAreaAndSymmetryBeforeTheMerger) {
                 tm, area, fix, fixsum, asym, asym_all);
     EXPECT_GT(tm, 1.0);  // they merge inside the run: measured 1.311
     EXPECT_LT(tm, 1.6);
-    EXPECT_LE(area, 1e-3);  // the bound; measured 7e-9 (the redistancing's per-bubble Newton)
-    EXPECT_LE(fix, 0.05);   // the correction stays a small fraction of a cell per step: measured 0.021
-    EXPECT_LE(asym, 1e-8);  // the bound; measured 8.3e-10 (projection to 1e-10, mirror-safe redistancing)
-    EXPECT_LE(asym_all, 1e-6); // after the merger too: measured 8.2e-8
+    EXPECT_LE(area, 1e-3);  // the bound; measured 3e-10 (the redistancing's per-bubble Newton)
+    EXPECT_LE(fix, 0.05);   // the correction stays a small fraction of a cell per step: measured 0.022
+    EXPECT_LE(asym, 1e-8);  // the bound; measured 1.3e-9 (projection to 1e-10, mirror-safe redistancing)
+    EXPECT_LE(asym_all, 1e-6); // after the merger too: measured 2.4e-8
     EXPECT_GE(r.metric("density_min"), 0.02 - 1e-12); // ρ from H(φ): within the phase values
     EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
 }
@@ -35,7 +35,7 @@ TEST(BubblesMerge, WithoutSurfaceTensionTheAreaHolds) {
     // No surface tension: the lower bubble pierces the upper one at t ≈ 0.42 and the pair rolls
     // up. The area is held as above; the symmetry is not asserted: the film between the bubbles
     // thins to a cell before it breaks, and the closest points inside it have two nearly
-    // equidistant candidates (measured 5e-3 to 4e-2 before the merger; docs/bubbles.md).
+    // equidistant candidates (measured 5.3e-3 before the merger; docs/bubbles.md).
     const auto r = run_scene("drivers/scenes/two_bubbles_no_tension.toml",
                              {"mesh.cells=[64, 128]", "time.end=0.6", "output.pictures=[]", "output.fields=[]"});
     const double tm = r.metric("t_merge"), area = r.metric("max_area_drift"), fix = r.metric("area_correction_max_cells");

@@ -22,7 +22,7 @@ TEST(BubblesStability, HysingCase2ReachesT3BoundedWithItsArea) {
     for (double d : drift) worst = std::max(worst, std::abs(d));
     EXPECT_LE(worst, 0.01); // BENCHMARKS.md B3: area within 1 % (measured 1e-12: the per-step area correction)
     // ... and the scheme itself: the correction (a uniform shift of φ per step) put back 1.2 % in all
-    // and moved φ by 1e-4 cells at most in a step. Without it the area drifts +1.04 % by t = 3
+    // and moved φ by 1e-4 cells at most in a step. Without it the area drifts +1.13 % by t = 3
     // (numerics.area_correction = "none"; +0.41 % with the redistancing before the mirror-safe
     // closest points of docs/bubbles.md): bounded here at 2 % so that a drifting scheme fails.
     const double fix_sum = r.metric("area_correction_sum"), fix_max = r.metric("area_correction_max_cells");
