@@ -506,7 +506,9 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                         // node no start resolves keeps the seed distance.
                         ++rep.band;
                         const double seed_dist = std::sqrt(cells.d2[lin]);
-                        auto closest = [&](std::array<double, D> y, double& dist) {
+                        std::array<double, D> foot{}; // the projection start's closest point
+                        bool back_to_foot = false;
+                        auto closest = [&](std::array<double, D> y, double& dist, std::array<double, D>* at = nullptr) {
                             double lambda = 0;
                             bool ok = false;
                             for (int it = 0; it < opt.max_iterations; ++it) {
@@ -534,6 +536,11 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                                 const double lim = step2 > h * h ? h / std::sqrt(step2) : 1.0;
                                 for (int d = 0; d < D; ++d) y[d] += lim * r[d];
                                 lambda += lim * r[D];
+                                if (back_to_foot) { // a later start that returns to the foot found first
+                                    double f2 = 0;
+                                    for (int d = 0; d < D; ++d) f2 += (y[d] - foot[d]) * (y[d] - foot[d]);
+                                    if (f2 < 1e-4 * h * h) return false;
+                                }
                                 if (step2 < tol * tol) {
                                     ok = true;
                                     break;
@@ -542,6 +549,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                             double dist2 = 0;
                             for (int d = 0; d < D; ++d) dist2 += (x[d] - y[d]) * (x[d] - y[d]);
                             dist = std::sqrt(dist2);
+                            if (at) *at = y;
                             return ok && dist <= seed_dist + slack && cells.near_cut(g, y);
                         };
                         double dist = 0;
@@ -555,9 +563,10 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                             if (g2 > 1e-12) {
                                 std::array<double, D> y;
                                 for (int d = 0; d < D; ++d) y[d] = x[d] - v * gx[d] / g2;
-                                found = closest(y, dist);
+                                found = closest(y, dist, &foot);
                             }
                         }
+                        back_to_foot = found;
                         auto try_seed = [&](int s2) {
                             std::array<double, D> y = cells.seed[std::size_t(s2)];
                             for (int d = 0; d < D; ++d) // the image of the seed nearest to x
@@ -566,14 +575,15 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                             if (closest(y, d2) && (!found || d2 < dist)) dist = d2, found = true;
                         };
                         {
-                            // every cut cell that can hold the closest point (centre within the seed
-                            // distance + 2 half-diagonals) is a start, nearest first, and the
-                            // smallest distance wins. Near a medial axis (bubble centres, the film
-                            // between two bubbles, a thin skirt) Newton converges to whichever of
-                            // several nearly equidistant points its start favours, and the nearest
-                            // cut cell is often one of two equidistant ones (a tie broken by scan
-                            // order); the set of starts is defined by distances alone, so mirror
-                            // nodes get mirror sets and a symmetric φ stays symmetric.
+                            // Then every cut cell that can hold the closest point (centre within the
+                            // seed distance + 2 half-diagonals) is a start, nearest first, and the
+                            // smallest distance wins; a start whose Newton comes back to the
+                            // projection's foot (within h/100) stops there. Near a medial axis
+                            // (bubble centres, the film between two bubbles, a thin skirt) the other
+                            // nearly equidistant parts of the interface are among the starts, so
+                            // which cut cell is "nearest" among equidistant ones (a tie broken by
+                            // scan order) no longer decides the result. The set is defined by
+                            // distances alone, so mirror nodes get mirror sets.
                             const double reach = seed_dist + 2 * slack, reach2 = reach * reach;
                             std::array<int, D> r;
                             int boxes = 1;
@@ -593,8 +603,10 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                                 if (!inside) continue;
                                 const int s2 = cells.seed_of[linear<D>(g, j)];
                                 if (s2 < 0) continue;
-                                const double e = CutCells<D>::dist2(g, i, cells.seed[std::size_t(s2)]);
-                                if (e <= reach2) cand.emplace_back(std::sqrt(e), s2);
+                                const auto& sc = cells.seed[std::size_t(s2)];
+                                const double e = CutCells<D>::dist2(g, i, sc);
+                                if (e > reach2) continue;
+                                cand.emplace_back(std::sqrt(e), s2);
                             }
                             // nearest first; a cell whose centre is farther than the best distance
                             // plus its half-diagonal cannot hold a closer point

@@ -12,11 +12,11 @@
 // the even image), and for every node x with |φ|/|∇φ| < newton_band·h the closest point y of the
 // zero level of the interpolant is found by Newton's method on the optimality system of
 // min ½|y − x|² subject to φ(y) = 0, i.e. y − x + λ∇φ(y) = 0, φ(y) = 0 (exact Hessian of the
-// interpolant, steps limited to one cell), from y₀ = x − φ∇φ/|∇φ|² (the node's own projection)
-// and from every cut cell that can hold the closest point, nearest first, keeping the smallest
-// distance (near a medial axis several stationary points are nearly equidistant, and which cut
-// cell is "nearest" among equidistant ones is a tie broken by scan order: a single start broke
-// mirror symmetry); then φ(x) ← sign(φ(x)) |x − y|.
+// interpolant, steps limited to one cell), from y₀ = x − φ∇φ/|∇φ|² (the node's own projection),
+// then from every cut cell that can hold the closest point (a start that comes back to the foot
+// already found stops; near a medial axis several stationary points are nearly equidistant, and
+// which cut cell is "nearest" among equidistant ones is a tie broken by scan order: a single start
+// broke mirror symmetry), keeping the smallest distance; then φ(x) ← sign(φ(x)) |x − y|.
 // With preserve_area (2D), each component k of {φ < 0} gets φ ← φ + δ_k on the nodes whose
 // closest point lies on it, δ_k = (A_k(new) − A_k(old))/P_k (Newton passes): the closest points of
 // the Λ4,2 interpolant widen features thinner than a few cells (its undershoot at the kinks of a

@@ -56,12 +56,16 @@ def main():
     ap.add_argument("--build", default=os.path.join(ROOT, "build", "release"))
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "results", "bubbles"))
     ap.add_argument("--runs", default=os.path.join(ROOT, "build", "studies", "hysing"))
+    ap.add_argument("--replot", action="store_true", help="only redraw the pictures from the runs in --runs")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     jobs = [("hysing_case1", n, a.threads) for n in a.meshes] + [("hysing_case2", n, 2) for n in a.case2]
     rows, runs = [], []
     for scene, n, threads in jobs:
         out = os.path.join(a.runs, f"{scene}_{n}")
+        if a.replot:
+            runs.append((scene, n, out))
+            continue
         sets = [f"mesh.cells=[{n}, {2 * n}]", "output.fields_interval=0", 'output.fields=["level_set"]',
                 "output.pictures=[]"]
         s, wall = run(a.build, f"drivers/scenes/{scene}.toml", sets, out, threads)
@@ -86,10 +90,11 @@ def main():
         print(f"{scene} 1/{n:<4d} {threads}T  min c {m['min_circularity']:.4f}  max v_c {m['max_rise_velocity']:.4f}  "
               f"y_c(3) {m['yc_final']:.4f}{err}  {wall:6.1f} s  ("
               + ", ".join(f"{k} {v / total:.0%}" for k, v in top) + ")", flush=True)
-    with open(os.path.join(a.out, "hysing.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    with open(os.path.join(a.out, "hysing.csv"), "a" if a.replot else "w", newline="") as f:
+        if rows:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
 
     # time series against the reference
     ref = np.loadtxt(REF)
@@ -115,7 +120,7 @@ def main():
     plt.close(fig)
 
     # shapes at t = 3
-    fig, axs = plt.subplots(1, len(cases), figsize=(3.4 * len(cases), 5.2), squeeze=False)
+    fig, axs = plt.subplots(1, len(cases), figsize=(3.4 * len(cases), 5.6), squeeze=False)
     for ax, case in zip(axs[0], cases):
         for scene, n, out in runs:
             if scene != case:
@@ -125,7 +130,7 @@ def main():
                        linewidths=0.9, colors=[plt.cm.viridis(runs.index((scene, n, out)) / max(len(runs) - 1, 1))])
             ax.plot([], [], color=plt.cm.viridis(runs.index((scene, n, out)) / max(len(runs) - 1, 1)), label=f"h = 1/{n}")
         ax.set_xlim(0, 1)
-        ax.set_ylim(0.6, 1.6)
+        ax.set_ylim(0.3, 1.6)
         ax.set_aspect("equal")
         ax.set_title(f"{'case 1' if case == 'hysing_case1' else 'case 2'}: bubble at t = 3", fontsize=9)
         ax.legend(fontsize=7, loc="lower right")

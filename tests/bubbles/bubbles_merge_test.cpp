@@ -25,8 +25,8 @@ TEST(BubblesMerge, SurfaceTensionAreaAndSymmetryBeforeTheMerger) {
     EXPECT_LT(tm, 1.6);
     EXPECT_LE(area, 1e-3);  // the bound; measured 3e-10 (the redistancing's per-bubble Newton)
     EXPECT_LE(fix, 0.05);   // the correction stays a small fraction of a cell per step: measured 0.022
-    EXPECT_LE(asym, 1e-8);  // the bound; measured 1.3e-9 (projection to 1e-10, mirror-safe redistancing)
-    EXPECT_LE(asym_all, 1e-6); // after the merger too: measured 2.4e-8
+    EXPECT_LE(asym, 1e-8);  // the bound; measured 1.5e-10 (projection to 1e-10, mirror-safe redistancing)
+    EXPECT_LE(asym_all, 1e-6); // after the merger too: measured 2.0e-9
     EXPECT_GE(r.metric("density_min"), 0.02 - 1e-12); // ρ from H(φ): within the phase values
     EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
 }
