@@ -274,15 +274,13 @@ Index<D> unlinear(const Grid<D>& g, std::size_t k) {
 /// and the test that a converged point is a genuine interface point.
 template <int D>
 struct CutCells {
-    std::vector<std::uint8_t> cut;    ///< per cell (indexed by its lowest corner node)
-    std::vector<int> seed_of;         ///< per cell: its seed index, or −1
+    std::vector<int> seed_of;         ///< per cell (indexed by its lowest corner node): its seed, or −1 if not cut
     std::vector<std::array<double, D>> seed;
     std::vector<int> nearest;         ///< per node: seed index or −1
     std::vector<double> d2;           ///< per node: squared distance to that seed
 
     CutCells(const Grid<D>& g, const MeshView<D>& phi, int c, double reach) {
         const std::size_t N = g.nodes();
-        cut.assign(N, 0);
         seed_of.assign(N, -1);
         nearest.assign(N, -1);
         d2.assign(N, 1e300);
@@ -303,7 +301,6 @@ struct CutCells {
                 neg = neg || v <= 0, pos = pos || v > 0;
             }
             if (!(neg && pos)) continue;
-            cut[k] = 1;
             const int id = int(seed.size());
             seed_of[k] = id;
             seed.push_back(centre);
@@ -352,6 +349,7 @@ struct CutCells {
         }
     }
     static constexpr int ipow3() { return D == 1 ? 3 : D == 2 ? 9 : 27; }
+    bool is_cut(std::size_t cell) const { return seed_of[cell] >= 0; }
     /// Squared distance from node j to point y (minimal image on periodic axes).
     static double dist2(const Grid<D>& g, const Index<D>& j, const std::array<double, D>& y) {
         double e = 0;
@@ -381,7 +379,7 @@ struct CutCells {
                 if (g.periodic[d]) j[d] = (j[d] + g.n[d]) % g.n[d];
                 else if (j[d] < 0 || j[d] >= g.n[d] - 1) ok = false;
             }
-            if (ok && cut[linear<D>(g, j)]) return true;
+            if (ok && is_cut(linear<D>(g, j))) return true;
         }
         return false;
     }
@@ -405,7 +403,7 @@ void preserve_component_areas(const Grid<D>& g, const MeshView<D>& phi, int c, c
         {
             int id = 0;
             for (std::size_t k = 0; k < g.nodes(); ++k) {
-                if (!cells.cut[k]) continue;
+                if (!cells.is_cut(k)) continue;
                 const Index<2> i = unlinear<2>(g, k);
                 for (int m = 0; m < 4 && seed_comp[std::size_t(id)] < 0; ++m) {
                     const Index<2> j = {(i[0] + (m & 1)) % g.n[0], (i[1] + (m >> 1)) % g.n[1]};
@@ -837,7 +835,7 @@ void biharmonic_filter(const MeshView<D>& phi, int c, const std::type_identity_t
     });
 }
 
-double restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int c, double target) {
+PhaseAreaShift restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int c, double target) {
     require(target > 0, "restore_phase_area", "target area ", target, " (must be > 0)");
     auto shift = [&](double d) {
         for_each_row<2>(g.n, [&](const Index<2>& row) {
@@ -845,9 +843,10 @@ double restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int c, doubl
             for (int i = 0; i < g.n[0]; ++i) p[i] = real(p[i] - d);
         });
     };
-    double delta = 0, prev_delta = 0, prev_area = 0;
+    double delta = 0, prev_delta = 0, prev_area = 0, before = 0;
     for (int pass = 0; pass < 8; ++pass) {
         const PhaseMeasures m = measure_phase(g, phi, c, nullptr, 0);
+        if (pass == 0) before = m.area;
         if (std::abs(m.area - target) <= 1e-12 * target || !(m.perimeter > 0)) break;
         double slope = m.perimeter;
         if (pass > 0 && delta != prev_delta) {
@@ -859,7 +858,7 @@ double restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int c, doubl
         delta += step;
         shift(step);
     }
-    return delta;
+    return {delta, before};
 }
 
 #define PMF_INSTANTIATE(D)                                                                                           \

@@ -123,9 +123,14 @@ struct PhaseMeasures {
 /// interior nodes (a global volume correction of the level set; Sussman & Puckett 2000 use the
 /// same constraint). δ solves A(φ − δ) = target, A the piecewise-linear area of measure_phase:
 /// Newton with the slope dA/dδ = perimeter (exact when |∇φ| = 1), then secant steps, until
-/// |A − target| ≤ 1e-12 target (at most 8 passes). Returns δ (a length; > 0 grows the phase).
-/// A uniform shift keeps every symmetry of φ and moves each component by the same distance.
-double restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int c, double target);
+/// |A − target| ≤ 1e-12 target (at most 8 passes). Returns δ (a length; > 0 grows the phase) and
+/// the area found before the shift. A uniform shift keeps every symmetry of φ and moves each
+/// component by the same distance.
+struct PhaseAreaShift {
+    double delta = 0;       ///< the shift
+    double area_before = 0; ///< A(φ) on entry
+};
+PhaseAreaShift restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int c, double target);
 
 /// Labels the 4-connected components of {φ < 0}: label[node] = 0, 1, … (scan order of their first
 /// node), −1 outside; returns the number of components.

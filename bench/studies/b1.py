@@ -7,8 +7,9 @@ two_bubbles_no_tension.toml at mesh.cells = [N, 2N] for every N of --meshes (fie
 at N = --picture, every 0.25). Writes into --out (default docs/results/bubbles): b1_meshes.csv (one
 row per run: scene, N, t_merge, area drift of each bubble before the merger, max asymmetry, max
 |u|, steps, wall seconds), b1_density.png (density at t = 0, 0.5, 1, 1.5, 2 without | with surface
-tension at N = --picture, as the seed's Fig. 2) and prints the table. 256×512 takes ~12 minutes
-with surface tension on 2 threads.
+tension at N = --picture, as the seed's Fig. 2) and prints the table. 128×256 takes 3 minutes with
+surface tension on 2 threads (the projection to 1e-10 of the scenes doubled it); 256×512 was 16
+minutes at the former 1e-4 and is about twice that now.
 """
 import argparse
 import csv

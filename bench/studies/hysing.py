@@ -90,8 +90,8 @@ def main():
         print(f"{scene} 1/{n:<4d} {threads}T  min c {m['min_circularity']:.4f}  max v_c {m['max_rise_velocity']:.4f}  "
               f"y_c(3) {m['yc_final']:.4f}{err}  {wall:6.1f} s  ("
               + ", ".join(f"{k} {v / total:.0%}" for k, v in top) + ")", flush=True)
-    with open(os.path.join(a.out, "hysing.csv"), "a" if a.replot else "w", newline="") as f:
-        if rows:
+    if rows:  # --replot keeps the table of the runs it redraws
+        with open(os.path.join(a.out, "hysing.csv"), "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
@@ -122,13 +122,14 @@ def main():
     # shapes at t = 3
     fig, axs = plt.subplots(1, len(cases), figsize=(3.4 * len(cases), 5.6), squeeze=False)
     for ax, case in zip(axs[0], cases):
-        for scene, n, out in runs:
+        for k, (scene, n, out) in enumerate(runs):
             if scene != case:
                 continue
             phi = last_level_set(out)
+            colour = plt.cm.viridis(k / max(len(runs) - 1, 1))
             ax.contour(np.linspace(0, 1, phi.shape[1]), np.linspace(0, 2, phi.shape[0]), phi, levels=[0.0],
-                       linewidths=0.9, colors=[plt.cm.viridis(runs.index((scene, n, out)) / max(len(runs) - 1, 1))])
-            ax.plot([], [], color=plt.cm.viridis(runs.index((scene, n, out)) / max(len(runs) - 1, 1)), label=f"h = 1/{n}")
+                       linewidths=0.9, colors=[colour])
+            ax.plot([], [], color=colour, label=f"h = 1/{n}")
         ax.set_xlim(0, 1)
         ax.set_ylim(0.3, 1.6)
         ax.set_aspect("equal")

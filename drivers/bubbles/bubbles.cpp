@@ -62,7 +62,7 @@
 //               that drop stays at 5e-5 to t = 1, area within 1e-5 (docs/bubbles.md).
 //   area        numerics.area_correction = "phase": φ −= δ, one uniform shift that restores the
 //               initial area of {φ < 0} (kernels::restore_phase_area). Left alone the area drifts
-//               at ~5 %/time unit at 64x128 on B1 (2 % at 128x256), independently of Δt, from
+//               at ~4 %/time unit at 64x128 on B1 (2 % at 128x256), independently of Δt, from
 //               where the velocity varies across the smoothed interface (docs/bubbles.md); δ is
 //               reported (diagnostics area_correction, in cells).
 //   geometry    H, ρ, μ, faces β, ν, f_σ/ρ, κ — once per step: φ is frozen during the sources
@@ -295,10 +295,10 @@ class Bubbles final : public Simulation {
         }
         if (m_area_fix) {
             auto t = m_timers.scope("area");
-            const double d = restore_phase_area(m_grid, m_q.view(), QPHI, m_area0);
-            m_fix_last = d / min_h();
+            const auto r = restore_phase_area(m_grid, m_q.view(), QPHI, m_area0);
+            m_fix_last = r.delta / min_h();
             m_fix_max = std::max(m_fix_max, std::abs(m_fix_last));
-            m_fix_sum += d * m_meas.perimeter / m_area0;
+            m_fix_sum += (m_area0 - r.area_before) / m_area0; // what this step's transport changed
         }
         if (has_sources && !sources_first) sources(dt, false);
         if (m_redist_every > 0 && (m_step + 1) % m_redist_every == 0) {
@@ -393,7 +393,7 @@ class Bubbles final : public Simulation {
         w.field("max_velocity_seen", m_umax_seen);
         w.field("redistance_max_shift", m_redist_shift).field("redistance_fallbacks", double(m_redist_fallback));
         w.field("redistance_area_change_sum", m_redist_area).field("redistance_max_area_shift_cells", m_redist_delta);
-        if (m_area_fix) // what the correction put back: the drift without it, to first order
+        if (m_area_fix) // what the correction put back: the drift the steps made, summed
             w.field("area_correction_max_cells", m_fix_max).field("area_correction_sum", m_fix_sum);
         w.field("pressure_iterations_mean", m_p_calls > 0 ? double(m_p_its_total) / double(m_p_calls) : 0.0);
         w.field("min_dt_capillary", m_min_dt[0]).field("min_dt_viscous", m_min_dt[1]).field("min_dt_lcfl", m_min_dt[2]);
@@ -454,6 +454,8 @@ class Bubbles final : public Simulation {
         m_area0_k = c.get<double>("bubbles.area0_k");
         m_drift_k = c.get<double>("bubbles.drift_k");
         const auto s = c.get<double>("bubbles.scalars");
+        require(s.size() >= 22, "bubbles checkpoint", "bubbles.scalars has ", s.size(),
+                " values, this version writes 22 (a checkpoint of an older pmflow)");
         m_area0 = s[0], m_max_area_drift = s[1], m_t_merge = s[2], m_asym_max = s[3], m_rho_min_seen = s[4];
         m_rho_max_seen = s[5], m_umax_seen = s[6], m_redist_shift = s[7], m_redist_fallback = long(s[8]);
         m_p_its_total = long(s[9]), m_p_calls = long(s[10]), m_nu_eff = s[11];
@@ -1231,7 +1233,8 @@ class Bubbles final : public Simulation {
     int m_order = 4, m_redist_every = 0, m_ncarried = 2;
     double m_filter = 0; ///< numerics.level_set_filter
     bool m_area_fix = false; ///< numerics.area_correction = "phase"
-    double m_fix_last = 0, m_fix_max = 0, m_fix_sum = 0; ///< its shift (cells) this step, max; Σ δP/A0
+    double m_fix_last = 0, m_fix_max = 0; ///< its shift (cells): this step, the largest
+    double m_fix_sum = 0;                 ///< Σ (A0 − A before the shift)/A0: the area it put back
     double m_asym_pre = 0;                                ///< max asymmetry before the merger
     double m_eps = 0, m_band = 0;
     RedistanceOptions m_redist;

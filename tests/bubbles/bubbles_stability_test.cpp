@@ -24,7 +24,9 @@ TEST(BubblesStability, HysingCase2ReachesT3BoundedWithItsArea) {
     // ... and the scheme itself: the correction (a uniform shift of φ per step) put back 1.2 % in all
     // and moved φ by 1e-4 cells at most in a step. Without it the area drifts +1.13 % by t = 3
     // (numerics.area_correction = "none"; +0.41 % with the redistancing before the mirror-safe
-    // closest points of docs/bubbles.md): bounded here at 2 % so that a drifting scheme fails.
+    // closest points of docs/bubbles.md): the scheme alone misses the 1 % of BENCHMARKS.md. The 2 %
+    // here is a regression guard on that drift (it was set after the 1.2 % was measured), not the
+    // benchmark's bound.
     const double fix_sum = r.metric("area_correction_sum"), fix_max = r.metric("area_correction_max_cells");
     EXPECT_LE(std::abs(fix_sum), 0.02);
     EXPECT_LE(fix_max, 0.05);

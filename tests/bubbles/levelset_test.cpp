@@ -241,8 +241,11 @@ TEST(LevelSet, RestorePhaseAreaShiftsUniformlyToTheTarget) {
     fill(g, m, [&](double x, double y) { return circle(x, y, 0.5, 0.5, 0.2); });
     const double target = measure_phase(g, m.view(), 0, nullptr, 0).area;
     fill(g, m, [&](double x, double y) { return circle(x, y, 0.5, 0.5, 0.2) - 0.3 * g.h[0]; });
-    const double delta = restore_phase_area(g, m.view(), 0, target);
+    const double grown = measure_phase(g, m.view(), 0, nullptr, 0).area;
+    const auto r = restore_phase_area(g, m.view(), 0, target);
+    const double delta = r.delta;
     const double after = measure_phase(g, m.view(), 0, nullptr, 0).area;
+    EXPECT_EQ(r.area_before, grown); // the area it started from, as measure_phase gives it
     std::printf("  restore_phase_area: δ = %.6f h, area error %.2e\n", delta / g.h[0], after / target - 1);
     EXPECT_NEAR(after / target, 1.0, 1e-11);          // the stop is 1e-12 relative
     EXPECT_NEAR(delta / g.h[0], -0.3, 1e-3);          // the shift undoes the growth (measured to 1e-5)
