@@ -7,6 +7,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <type_traits>
@@ -234,9 +235,9 @@ inline void deposit_scalar(const P2MContext<D>& c, const ScalarLocation<A, S, D>
 /// W lattice particles (or the lanes of one group, `mask`): rows formed in registers.
 template <class A, class S, int D>
 PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S, D>& l, std::size_t p,
-                                std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask) {
+                                std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask, int only = -1) {
     constexpr int s = S::support;
-    for (int f = 0; f < c.a.ncomp; ++f) {
+    for (int f = only < 0 ? 0 : only; f < (only < 0 ? c.a.ncomp : only + 1); ++f) {
         Batch<A> q = Batch<A>::load_unaligned(c.a.values[f] + p);
         if (mask) q *= *mask;
         real* const out = c.a.out.comp(f) + base;
@@ -248,6 +249,160 @@ PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S
             simd::scatter_row<s, A, true>(out + row, v);
         });
     }
+}
+
+/// q · w_k(y): the stencil's own form where it has one, else the weights times q.
+template <class S, class T>
+PMF_INLINE void weights_scaled(T y, T q, T* w) {
+    if constexpr (requires { S::weights_scaled(y, q, w); }) {
+        S::weights_scaled(y, q, w);
+    } else {
+        S::weights(y, w);
+        for (int k = 0; k < S::support; ++k) w[k] *= q;
+    }
+}
+
+/// 2D lattice tiles (rows of L = n_x particles, one per node, in mesh order), column by column: the
+/// batches at one x of consecutive particle rows share their x-cells, so the s particle rows that
+/// reach a mesh row are summed lane by lane before the slides that place them there:
+///   Q_{m,k} = Σ_r w_x,k^(r) · w_y,m−y_r^(r) q^(r),   row m += Σ_k slide_k(Q_{m,k}),
+/// s² FMAs per batch and one scatter_row per mesh row, where deposit_lattice does one per particle
+/// row and mesh row (s times the slides). The s − 1 unfinished mesh rows wait in registers. A batch
+/// that does not continue the column (not a lattice, another x-cell, not the next y-cell, outside
+/// the slab's band) ends the run and goes to other(p, f, nullptr); lanes of a continuing batch that
+/// sit in another cell go to other(p, f, mask of those lanes); the L mod W particles at the end of
+/// each row to tail(p).
+template <class A, class S, class Other, class Tail>
+void deposit_columns(const P2MContext<2>& c, std::size_t b, std::size_t e, real band_lo, real band_hi, Other&& other,
+                     Tail&& tail) {
+    constexpr int s = S::support, W = width<A>;
+    const std::size_t L = std::size_t(c.a.grid.n[0]), rows = (e - b) / L, nbx = L / W;
+    const std::ptrdiff_t sy = c.a.out.stride[1];
+    // Locals, not references into c: the compiler cannot prove that the mesh stores leave them be.
+    const std::array<const real*, 2> pos = c.a.pos;
+    const std::array<real, 2> lo = c.geo.lo, inv_h = c.geo.inv_h, xmin = c.geo.xmin, xmax = c.geo.xmax;
+    const Batch<A> lanes = simd::iota<A>();
+    for (int f = 0; f < c.a.ncomp; ++f) {
+        real* const out = c.a.out.comp(f);
+        const real* const values = c.a.values[f];
+        for (std::size_t X = 0; X < nbx; ++X) {
+            Batch<A> Q[s][s];
+            for (auto& row : Q)
+                for (auto& q : row) q = Batch<A>(real(0));
+            bool run = false;        // Q is all zero whenever run is false
+            std::ptrdiff_t next = 0; // first node of pending mesh row 0
+            real x0 = 0, y = 0;
+            Batch<A> xrun(real(0)); // x0 + lane
+            const auto flush = [&]() PMF_LAMBDA_INLINE {
+                if (!run) return;
+                for (int m = 0; m + 1 < s; ++m) {
+                    simd::scatter_row<s, A, true>(out + next + m * sy, Q[m]);
+                    for (int k = 0; k < s; ++k) Q[m][k] = Batch<A>(real(0));
+                }
+                run = false;
+            };
+            for (std::size_t r = 0; r < rows; ++r) {
+                const std::size_t p = b + r * L + X * W;
+                Batch<A> w[2][s];
+                // Continues the run (cells x0 + lane, y + 1), or starts one at lane 0's cells:
+                // checked on the located cells in registers, inside the domain and the band;
+                // anything else takes the general path.
+                auto match = Batch<A>(real(0)) == Batch<A>(real(0)), inside = match;
+                Batch<A> j[2], t[2];
+                for (int d = 0; d < 2; ++d) {
+                    const Batch<A> x = Batch<A>::load_unaligned(pos[d] + p);
+                    inside = inside && (x >= Batch<A>(xmin[d])) && (x <= Batch<A>(xmax[d]));
+                    t[d] = (x - Batch<A>(lo[d])) * Batch<A>(inv_h[d]);
+                    j[d] = xsimd::floor(t[d] + Batch<A>(real(cell_offset<S>)));
+                }
+                if (!run) {
+                    x0 = simd::first_lane(j[0]);
+                    y = simd::first_lane(j[1]) - 1;
+                    xrun = Batch<A>(x0) + lanes;
+                }
+                match = match && (j[0] == xrun) && (j[1] == Batch<A>(y + 1));
+                const Batch<A> q = Batch<A>::load_unaligned(values + p);
+                S::weights(Batch<A>(t[0] - j[0]), w[0]);
+                weights_scaled<S>(Batch<A>(t[1] - j[1]), q, w[1]); // y-weights times q
+                // Where the displacement changes sign inside the batch, the lanes that still
+                // continue the run stay in it and the others go to `other`.
+                const bool more = y + 1 >= band_lo && y + 1 <= band_hi && xsimd::all(inside) && xsimd::any(match);
+                const bool partial = more && !xsimd::all(match);
+                if (more) {
+                    if (!run) {
+                        run = true;
+                        next = std::ptrdiff_t(x0 - S::shift) * c.a.out.stride[0] + std::ptrdiff_t(y + 1 - S::shift) * sy;
+                    }
+                    y += 1;
+                } else {
+                    BatchLocation<A, S, 2> l(c.geo, c.a.pos, p);
+                    const bool lattice = l.in_domain && l.slow_axis_within(band_lo, band_hi) && l.lattice_after_unwrap(c.geo);
+                    flush();
+                    if (!lattice) {
+                        other(p, f, nullptr);
+                        continue;
+                    }
+                    run = true;
+                    x0 = l.cell[0][0];
+                    xrun = Batch<A>(x0) + lanes;
+                    y = l.cell[1][0];
+                    next = l.first_node(c.a.out);
+                    for (int k = 0; k < s; ++k) w[0][k] = l.w[0][k], w[1][k] = l.w[1][k] * q;
+                }
+                // The next column's lines of this row: in column order no hardware stream covers
+                // them (rows are a mesh or particle row apart).
+                __builtin_prefetch(pos[0] + p + 2 * W, 0, 3);
+                __builtin_prefetch(pos[1] + p + 2 * W, 0, 3);
+                __builtin_prefetch(values + p + 2 * W, 0, 3);
+                __builtin_prefetch(out + next + 3 * W - 1, 1, 3);
+                if (partial) {
+                    // The other lanes: one lattice group at a one-cell offset (ex, ey) — the usual
+                    // case, where the displacement changes sign inside the batch — deposited
+                    // straight from these weights; anything else by `other`.
+                    const Batch<A> zero(real(0)), big(real(4));
+                    const Batch<A> off[2] = {j[0] - xrun, j[1] - Batch<A>(y)}; // cell − the run's cell
+                    real lo_off[2], hi_off[2];
+                    for (int d = 0; d < 2; ++d) {
+                        alignas(64) real a[W], z[W];
+                        xsimd::select(match, big, off[d]).store_aligned(a);
+                        xsimd::select(match, -big, off[d]).store_aligned(z);
+                        lo_off[d] = a[0], hi_off[d] = z[0];
+                        for (int k = 1; k < W; ++k) lo_off[d] = std::min(lo_off[d], a[k]), hi_off[d] = std::max(hi_off[d], z[k]);
+                    }
+                    const real yr = y + lo_off[1];
+                    if (lo_off[0] == hi_off[0] && lo_off[1] == hi_off[1] && lo_off[0] >= -1 && lo_off[0] <= 1 &&
+                        yr >= band_lo && yr <= band_hi) {
+                        const std::ptrdiff_t base = next + std::ptrdiff_t(lo_off[0]) + std::ptrdiff_t(lo_off[1]) * sy;
+                        simd::static_for<s>([&](auto mc) PMF_LAMBDA_INLINE {
+                            constexpr int m = decltype(mc)::value;
+                            const Batch<A> wq = xsimd::select(match, zero, w[1][m]);
+                            Batch<A> v[s];
+                            for (int k = 0; k < s; ++k) v[k] = w[0][k] * wq;
+                            simd::scatter_row<s, A, true>(out + base + m * sy, v);
+                        });
+                    } else {
+                        const Batch<A> rest = xsimd::select(match, zero, Batch<A>(real(1)));
+                        other(p, f, &rest);
+                    }
+                    for (int m = 0; m < s; ++m) w[1][m] = xsimd::select(match, w[1][m], zero);
+                }
+                simd::static_for<s>([&](auto mc) PMF_LAMBDA_INLINE {
+                    constexpr int m = decltype(mc)::value;
+                    for (int k = 0; k < s; ++k) Q[m][k] = xsimd::fma(w[0][k], w[1][m], Q[m][k]);
+                });
+                // Mesh row `next` has all its contributions: place it, move the others up.
+                simd::scatter_row<s, A, true>(out + next, Q[0]);
+                for (int m = 0; m + 1 < s; ++m)
+                    for (int k = 0; k < s; ++k) Q[m][k] = Q[m + 1][k];
+                for (int k = 0; k < s; ++k) Q[s - 1][k] = Batch<A>(real(0));
+                next += sy;
+            }
+            flush();
+        }
+    }
+    // The last L mod W particles of each row, all components at once.
+    for (std::size_t r = 0; r < rows; ++r)
+        for (std::size_t p = b + r * L + nbx * W; p < b + (r + 1) * L; ++p) tail(p);
 }
 
 /// Deposits particles [b, e) of one tile (slab ≥ 0) or of an untiled set (slab < 0). Particles that
@@ -270,21 +425,49 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
             deposit_scalar(c, l, p);
         }
     };
+    // One batch of W particles at p, located as l; only the lanes where `keep` is 1 if given. The
+    // column sweep hands over batches one component at a time (f ≥ 0): the scalar path then
+    // deposits (or defers) only at f ≤ 0.
+    auto batch = [&](BatchLocation<A, S, D>& l, std::size_t p, int f, const Batch<A>* keep) PMF_LAMBDA_INLINE {
+        typename BatchLocation<A, S, D>::Group g[W];
+        int ng = 0;
+        const auto each_lane = [&]() {
+            alignas(64) real k[W];
+            if (keep) keep->store_aligned(k);
+            if (f <= 0)
+                for (int j = 0; j < W; ++j)
+                    if (!keep || k[j] != 0) one(p + j);
+        };
+        const bool lattice = l.in_domain && l.lattice_after_unwrap(c.geo);
+        if (!(l.in_domain && l.slow_axis_within(band_lo, band_hi))) {
+            each_lane();
+        } else if (lattice) {
+            deposit_lattice(c, l, p, l.first_node(c.a.out), keep, f);
+        } else if ((ng = l.groups(c.a.out, g)) > 0) {
+            for (int k = 0; k < ng; ++k) {
+                const Batch<A> m = keep ? g[k].mask * *keep : g[k].mask;
+                if (xsimd::any(m != Batch<A>(real(0)))) deposit_lattice(c, l, p, g[k].first_node, &m, f);
+            }
+        } else {
+            each_lane();
+        }
+    };
+    if constexpr (D == 2 && S::support <= 4) {
+        const std::size_t L = std::size_t(c.a.grid.n[0]);
+        if (slab >= 0 && e > b && (e - b) % L == 0 && L >= std::size_t(W)) {
+            // Out of line: the rare batch that breaks a column keeps its registers to itself.
+            auto other = [&](std::size_t p, int f, const Batch<A>* keep) __attribute__((noinline)) {
+                BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
+                batch(l, p, f, keep);
+            };
+            deposit_columns<A, S>(c, b, e, band_lo, band_hi, other, one);
+            return;
+        }
+    }
     std::size_t p = b;
     for (; p + W <= e; p += W) {
         BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
-        typename BatchLocation<A, S, D>::Group g[W];
-        int ng = 0;
-        const bool lattice = l.in_domain && l.lattice_after_unwrap(c.geo);
-        if (!(l.in_domain && l.slow_axis_within(band_lo, band_hi))) {
-            for (int k = 0; k < W; ++k) one(p + k);
-        } else if (lattice) {
-            deposit_lattice(c, l, p, l.first_node(c.a.out), nullptr);
-        } else if ((ng = l.groups(c.a.out, g)) > 0) {
-            for (int k = 0; k < ng; ++k) deposit_lattice(c, l, p, g[k].first_node, &g[k].mask);
-        } else {
-            for (int k = 0; k < W; ++k) one(p + k);
-        }
+        batch(l, p, -1, nullptr);
     }
     for (; p < e; ++p) one(p);
 }

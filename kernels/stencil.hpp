@@ -62,7 +62,9 @@ struct PolyStencil {
     }
 };
 
-#define PMF_STENCIL_BODY(NAME, SUPPORT, DEGREE, SHIFT, CENTRED, MOMENTS, INTERP, DENOM, ...)                  \
+/// The table, its properties and the derivative weights; weights() is PMF_STENCIL_BODY's Horner
+/// evaluation unless the stencil gives a cheaper form of the same polynomials.
+#define PMF_STENCIL_TABLE(NAME, SUPPORT, DEGREE, SHIFT, CENTRED, MOMENTS, INTERP, DENOM, ...)                 \
     static constexpr std::string_view name = NAME;                                                           \
     static constexpr int shift = SHIFT;                                                                      \
     static constexpr bool centred = CENTRED;                                                                 \
@@ -71,12 +73,15 @@ struct PolyStencil {
     static constexpr double denominator = DENOM;                                                             \
     static constexpr Table coefficients = {{__VA_ARGS__}};                                                   \
     template <class T>                                                                                       \
-    static inline void weights(T y, T* w) {                                                                  \
-        eval<T>(coefficients, DENOM, y, w);                                                                  \
-    }                                                                                                        \
-    template <class T>                                                                                       \
     static inline void derivative_weights(T y, T* w) {                                                       \
         eval_derivative<T>(coefficients, DENOM, y, w);                                                       \
+    }
+
+#define PMF_STENCIL_BODY(NAME, SUPPORT, DEGREE, SHIFT, CENTRED, MOMENTS, INTERP, DENOM, ...)                  \
+    PMF_STENCIL_TABLE(NAME, SUPPORT, DEGREE, SHIFT, CENTRED, MOMENTS, INTERP, DENOM, __VA_ARGS__)            \
+    template <class T>                                                                                       \
+    static inline void weights(T y, T* w) {                                                                  \
+        eval<T>(coefficients, DENOM, y, w);                                                                  \
     }
 
 struct Cic : PolyStencil<2, 1> {
@@ -94,8 +99,31 @@ struct Lambda2 : PolyStencil<3, 2> {
 };
 
 struct MPrime4 : PolyStencil<4, 3> {
-    PMF_STENCIL_BODY("mp4", 4, 3, 1, false, 3, true, 2.0, {{-1, 2, -1, 0}}, {{3, -5, 0, 2}}, {{-3, 4, 1, 0}},
+    PMF_STENCIL_TABLE("mp4", 4, 3, 1, false, 3, true, 2.0, {{-1, 2, -1, 0}}, {{3, -5, 0, 2}}, {{-3, 4, 1, 0}},
                      {{1, -1, 0, 0}})
+    /// The same polynomials in factored form, g = 1 − y:
+    ///   w0 = −½ y g²,  w1 = 1 + y² (3/2 y − 5/2),  w3 = −½ y² g,  w2 = 1 − w0 − w1 − w3,
+    /// 7 multiplications / FMAs and 4 additions where Horner's rule over the table takes 16 and
+    /// none; the kernels evaluate it for every particle and axis, and it is exact at the nodes
+    /// (y = 0: w = (0, 1, 0, 0)) and a partition of unity by construction.
+    template <class T>
+    static inline void weights(T y, T* w) {
+        const T g = T(1.0) - y, h = T(-0.5) * (y * g), y2 = y * y;
+        w[0] = h * g;
+        w[3] = h * y;
+        w[1] = y2 * (T(1.5) * y - T(2.5)) + T(1.0);
+        w[2] = (T(1.0) - w[1]) - (w[0] + w[3]);
+    }
+    /// q · w_k(y) in the same form (9 multiplications / FMAs where weights() and the products take
+    /// 11): the P2M column sweep's y-weights times the particle value.
+    template <class T>
+    static inline void weights_scaled(T y, T q, T* w) {
+        const T g = T(1.0) - y, h = (T(-0.5) * q) * (y * g), y2 = y * y;
+        w[0] = h * g;
+        w[3] = h * y;
+        w[1] = (y2 * q) * (T(1.5) * y - T(2.5)) + q;
+        w[2] = (q - w[1]) - (w[0] + w[3]);
+    }
 };
 
 struct Lambda42 : PolyStencil<6, 5> {

@@ -97,6 +97,27 @@ TEST(ParticleMesh, TunedMatchesReferenceOnAWalledLattice) {
         }
 }
 
+TEST(ParticleMesh, TunedMatchesReferenceOnColumnLattices) {
+    // 2D lattice tiles go column by column (particle_mesh_impl.hpp deposit_columns): rows of 64
+    // nodes (periodic, a whole number of batches at every ISA) and of 60 (walls: 59 cells, a tail
+    // of 4 particles per AVX-512 row). The displacement of make_case changes sign every few cells,
+    // so runs break, restart and have lanes in the neighbouring cell; a few particles moved by two
+    // to three cells break them outright.
+    for (const auto& g : {Grid<2>::make({64, 48}, {0, 0}, {1, 0.75}, {true, true}),
+                          Grid<2>::make({59, 40}, {-1, 0}, {1, 1}, {false, false})}) {
+        auto c = test::make_case<2>(Layout::lattice, g, 2, 31);
+        for (std::size_t p = 97; p < c.count(); p += 613) {
+            c.x[0][p] = test::into_domain(g, 0, c.x[0][p] + 2.6 * g.h[0]);
+            c.x[1][p + 1] = test::into_domain(g, 1, c.x[1][p + 1] - 2.2 * g.h[1]);
+        }
+        for (Isa isa : available_isas())
+            for (auto s : stencil_names) {
+                SCOPED_TRACE(std::string(s) + " " + std::string(to_string(isa)) + " n_x = " + std::to_string(g.n[0]));
+                EXPECT_LE(p2m_relative_error<2>(s, c, 2, isa), 1e-12); // as in compare_all
+            }
+    }
+}
+
 TEST(ParticleMesh, TunedMatchesReference1D) { compare_all<1>(); }
 TEST(ParticleMesh, TunedMatchesReference2D) { compare_all<2>(); }
 TEST(ParticleMesh, TunedMatchesReference3D) { compare_all<3>(); }
