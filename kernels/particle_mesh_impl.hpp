@@ -267,11 +267,12 @@ PMF_INLINE void weights_scaled(T y, T q, T* w) {
 /// reach a mesh row are summed lane by lane before the slides that place them there:
 ///   Q_{m,k} = Σ_r w_x,k^(r) · w_y,m−y_r^(r) q^(r),   row m += Σ_k slide_k(Q_{m,k}),
 /// s² FMAs per batch and one scatter_row per mesh row, where deposit_lattice does one per particle
-/// row and mesh row (s times the slides). The s − 1 unfinished mesh rows wait in registers. A batch
-/// that does not continue the column (not a lattice, another x-cell, not the next y-cell, outside
-/// the slab's band) ends the run and goes to other(p, f, nullptr); lanes of a continuing batch that
-/// sit in another cell go to other(p, f, mask of those lanes); the L mod W particles at the end of
-/// each row to tail(p).
+/// row and mesh row (s times the slides). The s − 1 unfinished mesh rows wait in registers (s ≤ 4:
+/// s² accumulators and 2s weights fit the 32 AVX-512 registers). A batch that does not continue
+/// the column (not a lattice, another x-cell, not the next y-cell, outside the slab's band) ends
+/// the run and goes to other(p, f, nullptr). Lanes of a continuing batch that sit in another cell
+/// go to the mesh from the same weights if they form one group at a one-cell offset, else to
+/// other(p, f, mask of those lanes); the L mod W particles at the end of each row to tail(p).
 template <class A, class S, class Other, class Tail>
 void deposit_columns(const P2MContext<2>& c, std::size_t b, std::size_t e, real band_lo, real band_hi, Other&& other,
                      Tail&& tail) {
