@@ -337,7 +337,8 @@ void deposit_columns(const P2MContext<2>& c, std::size_t b, std::size_t e, real 
                     y += 1;
                 } else {
                     BatchLocation<A, S, 2> l(c.geo, c.a.pos, p);
-                    const bool lattice = l.in_domain && l.slow_axis_within(band_lo, band_hi) && l.lattice_after_unwrap(c.geo);
+                    // The band on the unwrapped cells, as batch() checks it.
+                    const bool lattice = l.in_domain && l.lattice_after_unwrap(c.geo) && l.slow_axis_within(band_lo, band_hi);
                     flush();
                     if (!lattice) {
                         other(p, f, nullptr);
