@@ -232,6 +232,15 @@ inline void deposit_scalar(const P2MContext<D>& c, const ScalarLocation<A, S, D>
     }
 }
 
+/// One mesh row of W lattice particles: node first + l + k receives wx[k]·wr (lane l), placed by
+/// scatter_row with its full-width tail.
+template <int S, class A>
+PMF_INLINE void deposit_row(real* first, const Batch<A> (&wx)[S], const Batch<A>& wr) {
+    Batch<A> v[S];
+    for (int k = 0; k < S; ++k) v[k] = wx[k] * wr;
+    simd::scatter_row<S, A, true>(first, v);
+}
+
 /// W lattice particles (or the lanes of one group, `mask`): rows formed in registers.
 template <class A, class S, int D>
 PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S, D>& l, std::size_t p,
@@ -243,10 +252,7 @@ PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S
         real* const out = c.a.out.comp(f) + base;
         prefetch_next_row<S, D, 1>(out, c.a.out);
         for_each_row(l, c.a.out, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
-            const Batch<A> wq = wr * q;
-            Batch<A> v[s];
-            for (int k = 0; k < s; ++k) v[k] = l.w[0][k] * wq;
-            simd::scatter_row<s, A, true>(out + row, v);
+            deposit_row<s, A>(out + row, l.w[0], wr * q);
         });
     }
 }
@@ -377,10 +383,7 @@ void deposit_columns(const P2MContext<2>& c, std::size_t b, std::size_t e, real 
                         const std::ptrdiff_t base = next + std::ptrdiff_t(lo_off[0]) + std::ptrdiff_t(lo_off[1]) * sy;
                         simd::static_for<s>([&](auto mc) PMF_LAMBDA_INLINE {
                             constexpr int m = decltype(mc)::value;
-                            const Batch<A> wq = xsimd::select(match, zero, w[1][m]);
-                            Batch<A> v[s];
-                            for (int k = 0; k < s; ++k) v[k] = w[0][k] * wq;
-                            simd::scatter_row<s, A, true>(out + base + m * sy, v);
+                            deposit_row<s, A>(out + base + m * sy, w[0], xsimd::select(match, zero, w[1][m]));
                         });
                     } else {
                         const Batch<A> rest = xsimd::select(match, zero, Batch<A>(real(1)));
