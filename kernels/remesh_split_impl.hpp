@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 
+
 namespace pmf::kernels {
 
 namespace split_detail {
@@ -17,12 +18,27 @@ namespace split_detail {
 using simd::Batch;
 using simd::width;
 
-/// Scalar deposit of particle i of a line (value q, displacement d) into a lane of the buffer.
+/// A line of n nodes deposited into a buffer with a margin of G entries on each side: entry m of
+/// lane l (node m − G) at buf[m · lanes + l], m < n + 2G (+ W of slack for full-width stores).
+struct Margin {
+    int n, G;
+    /// Whether `count` entries from entry `first` lie inside the n + 2G (false for a non-finite
+    /// cell: its compares fail).
+    template <class T>
+    PMF_INLINE bool holds(T first, int count) const {
+        return first >= T(0) && first + T(count) <= T(n + 2 * G);
+    }
+};
+
+/// Scalar deposit of particle i of a line (value q, displacement d) into a lane of the buffer;
+/// false, depositing nothing, if its footprint leaves the margin (or d is not a number).
 template <class A, class S>
-inline void deposit_one(real* buf, int lanes, int G, int i, real d, const real* q, int ncomp,
+inline bool deposit_one(real* buf, int lanes, Margin mg, int i, real d, const real* q, int ncomp,
                         std::ptrdiff_t comp_stride) {
+    const int G = mg.G;
     const real t = real(i) + d;
     const real j = std::floor(t + real(cell_offset<S>));
+    if (!mg.holds(j - real(S::shift) + real(G), S::support)) return false; // before the cast to int
     real w[S::support];
     S::weights(real(t - j), w);
     const int first = int(j) - S::shift + G;
@@ -30,11 +46,14 @@ inline void deposit_one(real* buf, int lanes, int G, int i, real d, const real* 
         real* b = buf + c * comp_stride;
         for (int k = 0; k < S::support; ++k) b[(first + k) * lanes] += w[k] * q[c];
     }
+    return true;
 }
 
-/// Particles of a contiguous line (x sweep): SIMD over W consecutive particles.
+/// Particles of a contiguous line (x sweep): SIMD over W consecutive particles. False as soon as
+/// a footprint leaves the margin (the buffer is then partly filled).
 template <class A, class S>
-void x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, std::ptrdiff_t comp_stride, int G) {
+bool x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, std::ptrdiff_t comp_stride, Margin mg) {
+    const int G = mg.G;
     constexpr int W = width<A>;
     constexpr int s = S::support;
     const Batch<A> lane = simd::iota<A>();
@@ -45,7 +64,7 @@ void x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, st
         Batch<A> w[s];
         S::weights(Batch<A>(t - j), w);
         const real j0 = simd::first_lane<A>(j);
-        if (xsimd::all(j == Batch<A>(j0) + lane)) {
+        if (xsimd::all(j == Batch<A>(j0) + lane) && mg.holds(G + j0 - S::shift, W + s - 1)) {
             for (int c = 0; c < ncomp; ++c) {
                 const Batch<A> qv = Batch<A>::load_unaligned(q[c] + i);
                 Batch<A> v[s];
@@ -56,31 +75,39 @@ void x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, st
             for (int l = 0; l < W; ++l) {
                 real qs[max_fields];
                 for (int c = 0; c < ncomp; ++c) qs[c] = q[c][i + l];
-                deposit_one<A, S>(buf, 1, G, i + l, d[i + l], qs, ncomp, comp_stride);
+                if (!deposit_one<A, S>(buf, 1, mg, i + l, d[i + l], qs, ncomp, comp_stride)) return false;
             }
         }
     }
     for (; i < n; ++i) {
         real qs[max_fields];
         for (int c = 0; c < ncomp; ++c) qs[c] = q[c][i];
-        deposit_one<A, S>(buf, 1, G, i, d[i], qs, ncomp, comp_stride);
+        if (!deposit_one<A, S>(buf, 1, mg, i, d[i], qs, ncomp, comp_stride)) return false;
     }
+    return true;
 }
 
 /// W neighbouring lines along a strided axis (y or z sweep): SIMD across the lines. Buffer entry m
-/// of lane l is buf[(m + G) * W + l].
+/// of lane l is buf[m * W + l]. False as soon as a footprint leaves the margin.
 template <class A, class S>
-void panel(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_t ds, int n, int ncomp,
-           real* buf, std::ptrdiff_t comp_stride, int G) {
+bool panel(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_t ds, int n, int ncomp,
+           real* buf, std::ptrdiff_t comp_stride, Margin mg) {
+    const int G = mg.G;
     constexpr int W = width<A>;
     constexpr int s = S::support;
     for (int i = 0; i < n; ++i) {
+        // Lines a stride apart (a mesh row or plane): no hardware stream follows them.
+        constexpr int prefetch_rows = 16;
+        if (i + prefetch_rows < n) {
+            __builtin_prefetch(d + (i + prefetch_rows) * ds, 0, 3);
+            for (int c = 0; c < ncomp; ++c) __builtin_prefetch(q[c] + (i + prefetch_rows) * qs, 0, 3);
+        }
         const Batch<A> t = Batch<A>(real(i)) + Batch<A>::load_unaligned(d + i * ds);
         const Batch<A> j = xsimd::floor(t + Batch<A>(real(cell_offset<S>)));
         Batch<A> w[s];
         S::weights(Batch<A>(t - j), w);
         const real j0 = simd::first_lane<A>(j);
-        if (xsimd::all(j == Batch<A>(j0))) {
+        if (xsimd::all(j == Batch<A>(j0)) && mg.holds(j0 - S::shift + G, s)) {
             const int first = int(j0) - S::shift + G;
             for (int c = 0; c < ncomp; ++c) {
                 const Batch<A> qv = Batch<A>::load_unaligned(q[c] + i * qs);
@@ -93,21 +120,23 @@ void panel(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_
             for (int l = 0; l < W; ++l) {
                 real qv[max_fields];
                 for (int c = 0; c < ncomp; ++c) qv[c] = q[c][i * qs + l];
-                deposit_one<A, S>(buf + l, W, G, i, dl[l], qv, ncomp, comp_stride);
+                if (!deposit_one<A, S>(buf + l, W, mg, i, dl[l], qv, ncomp, comp_stride)) return false;
             }
         }
     }
+    return true;
 }
 
 /// One lane (a strided line) of a partial panel, scalar.
 template <class A, class S>
-void lane_line(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_t ds, int n, int ncomp,
-               real* buf, int lanes, std::ptrdiff_t comp_stride, int G) {
+bool lane_line(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_t ds, int n, int ncomp,
+               real* buf, int lanes, std::ptrdiff_t comp_stride, Margin mg) {
     for (int i = 0; i < n; ++i) {
         real qv[max_fields];
         for (int c = 0; c < ncomp; ++c) qv[c] = q[c][i * qs];
-        deposit_one<A, S>(buf, lanes, G, i, d[i * ds], qv, ncomp, comp_stride);
+        if (!deposit_one<A, S>(buf, lanes, mg, i, d[i * ds], qv, ncomp, comp_stride)) return false;
     }
+    return true;
 }
 
 /// max |δ| over the nl lanes (contiguous) of the n nodes of a line (stride ds), or `nan_value` if
@@ -165,6 +194,35 @@ struct LineIndex {
     }
 };
 
+/// fold_line then the copy to the line (stride qs), in one pass, for a periodic line with G ≤ n:
+/// node i = entry i + (i ≥ n − G: entry i − n) + (i < G: entry i + n), added in fold_line's order.
+/// lanes is 1 (x line, qs = 1) or W (a panel).
+template <class A>
+void copy_periodic(const real* buf, int lanes, int n, int G, real* out, std::ptrdiff_t qs) {
+    const auto at = [&](int m) { return buf + std::ptrdiff_t(m + G) * lanes; };
+    const auto node = [&](int i) PMF_LAMBDA_INLINE {
+        if (lanes == 1) {
+            real v = *at(i);
+            if (i >= n - G) v += *at(i - n);
+            if (i < G) v += *at(i + n);
+            out[i] = v;
+        } else {
+            Batch<A> v = Batch<A>::load_aligned(at(i));
+            if (i >= n - G) v += Batch<A>::load_aligned(at(i - n));
+            if (i < G) v += Batch<A>::load_aligned(at(i + n));
+            v.store_unaligned(out + i * qs);
+        }
+    };
+    const int lo = std::min(G, n), hi = std::max(lo, n - G);
+    for (int i = 0; i < lo; ++i) node(i);
+    if (lanes == 1) {
+        std::memcpy(out + lo, at(lo), sizeof(real) * std::size_t(hi - lo));
+    } else {
+        for (int i = lo; i < hi; ++i) Batch<A>::load_aligned(at(i)).store_unaligned(out + i * qs);
+    }
+    for (int i = hi; i < n; ++i) node(i);
+}
+
 template <class A, class S, int D>
 std::size_t sweep_run(const SweepArgs<D>& a, int G_cap, real* scratch, std::size_t per_thread) {
     constexpr int W = width<A>;
@@ -182,30 +240,43 @@ std::size_t sweep_run(const SweepArgs<D>& a, int G_cap, real* scratch, std::size
         for (int c = 0; c < nc; ++c) q[c] = a.q.comp(c) + a.q.offset(first);
         const real* d = a.disp.comp(0) + a.disp.offset(first);
         const int nl = ax == 0 ? 1 : (a.q.n[0] - first[0] < W ? a.q.n[0] - first[0] : W);
-        // The margin this line needs (reach + max|δ| + 2): no pass over the whole field first.
-        const real dmax = max_abs_displacement<A>(d, ds, n, nl, real(G_cap) * 2);
-        const int G = reach<S> + int(std::ceil(dmax)) + 2;
-        if (G > G_cap) {
-            bad = bad < std::size_t(l) ? bad : std::size_t(l);
-            continue;
-        }
-        const std::ptrdiff_t comp_stride = std::ptrdiff_t(n + 2 * G + W) * lanes; // + W: scatter_row slack
-        std::memset(buf, 0, sizeof(real) * std::size_t(comp_stride * nc));
-        if (ax == 0) {
-            x_line<A, S>(q, d, n, nc, buf, comp_stride, G);
-        } else if (nl == W) {
-            panel<A, S>(q, qs, d, ds, n, nc, buf, comp_stride, G);
-        } else {
+        // Deposit into the buffer with the margin of |δ| ≤ 2 cells (that of one step at a moderate
+        // CFL); a line that leaves it is deposited again with the margin its max |δ| asks for
+        // (reach + max|δ| + 2). No pass over the displacements first, neither of the field nor of
+        // the line.
+        int G = std::min(G_cap, reach<S> + 4);
+        std::ptrdiff_t comp_stride = 0;
+        const auto deposit = [&]() {
+            comp_stride = std::ptrdiff_t(n + 2 * G + W) * lanes; // + W: scatter_row slack
+            // Aligned vector stores, not a libc call per line; the scratch holds whole vectors
+            // past comp_stride · nc.
+            for (std::ptrdiff_t k = 0; k < comp_stride * nc; k += W) Batch<A>(real(0)).store_aligned(buf + k);
+            const Margin mg{n, G};
+            if (ax == 0) return x_line<A, S>(q, d, n, nc, buf, comp_stride, mg);
+            if (nl == W) return panel<A, S>(q, qs, d, ds, n, nc, buf, comp_stride, mg);
             for (int k = 0; k < nl; ++k) {
                 const real* qk[max_fields];
                 for (int c = 0; c < nc; ++c) qk[c] = q[c] + k;
-                lane_line<A, S>(qk, qs, d + k, ds, n, nc, buf + k, W, comp_stride, G);
+                if (!lane_line<A, S>(qk, qs, d + k, ds, n, nc, buf + k, W, comp_stride, mg)) return false;
+            }
+            return true;
+        };
+        if (!deposit()) {
+            const real dmax = max_abs_displacement<A>(d, ds, n, nl, real(G_cap) * 2);
+            G = reach<S> + int(std::ceil(dmax)) + 2;
+            if (G > G_cap || !deposit()) {
+                bad = bad < std::size_t(l) ? bad : std::size_t(l);
+                continue;
             }
         }
         for (int c = 0; c < nc; ++c) {
             real* b = buf + c * comp_stride;
-            fold_line(b, lanes, n, G, a.rules[c][0], a.rules[c][1]);
             real* out = a.q.comp(c) + a.q.offset(first);
+            if (a.rules[c][0] == Ghost::periodic && G <= n && (ax == 0 || nl == W)) {
+                copy_periodic<A>(b, lanes, n, G, out, qs);
+                continue;
+            }
+            fold_line(b, lanes, n, G, a.rules[c][0], a.rules[c][1]);
             if (ax == 0) {
                 std::memcpy(out, b + G, sizeof(real) * std::size_t(n)); // qs = 1 along x
             } else if (nl == W) {

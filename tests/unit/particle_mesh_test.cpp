@@ -97,25 +97,38 @@ TEST(ParticleMesh, TunedMatchesReferenceOnAWalledLattice) {
         }
 }
 
-TEST(ParticleMesh, TunedMatchesReferenceOnColumnLattices) {
-    // 2D lattice tiles go column by column (particle_mesh_impl.hpp deposit_columns): rows of 64
-    // nodes (periodic, a whole number of batches at every ISA) and of 60 (walls: 59 cells, a tail
-    // of 4 particles per AVX-512 row). The displacement of make_case changes sign every few cells,
-    // so runs break, restart and have lanes in the neighbouring cell; a few particles moved by two
-    // to three cells break them outright.
-    for (const auto& g : {Grid<2>::make({64, 48}, {0, 0}, {1, 0.75}, {true, true}),
-                          Grid<2>::make({59, 40}, {-1, 0}, {1, 1}, {false, false})}) {
-        auto c = test::make_case<2>(Layout::lattice, g, 2, 31);
-        for (std::size_t p = 97; p < c.count(); p += 613) {
-            c.x[0][p] = test::into_domain(g, 0, c.x[0][p] + 2.6 * g.h[0]);
-            c.x[1][p + 1] = test::into_domain(g, 1, c.x[1][p + 1] - 2.2 * g.h[1]);
-        }
-        for (Isa isa : available_isas())
-            for (auto s : stencil_names) {
-                SCOPED_TRACE(std::string(s) + " " + std::string(to_string(isa)) + " n_x = " + std::to_string(g.n[0]));
-                EXPECT_LE(p2m_relative_error<2>(s, c, 2, isa), 1e-12); // as in compare_all
-            }
+namespace {
+
+/// Lattice tiles go column by column (particle_mesh_impl.hpp deposit_columns; in 3D one pass per
+/// z-offset). The displacement of make_case changes sign every few cells, so runs break, restart
+/// and have lanes in the neighbouring cell; a few particles moved by two to three cells (in x, and
+/// in the slow axis) break them outright.
+template <int D>
+void compare_columns(const Grid<D>& g) {
+    auto c = test::make_case<D>(Layout::lattice, g, 2, 31);
+    for (std::size_t p = 97; p < c.count(); p += 613) {
+        c.x[0][p] = test::into_domain(g, 0, c.x[0][p] + 2.6 * g.h[0]);
+        c.x[D - 1][p + 1] = test::into_domain(g, D - 1, c.x[D - 1][p + 1] - 2.2 * g.h[D - 1]);
     }
+    for (Isa isa : available_isas())
+        for (auto s : stencil_names) {
+            SCOPED_TRACE(std::string(s) + " " + std::string(to_string(isa)) + " D = " + std::to_string(D) +
+                         " n_x = " + std::to_string(g.n[0]));
+            EXPECT_LE(p2m_relative_error<D>(s, c, 2, isa), 1e-12); // as in compare_all
+        }
+}
+
+} // namespace
+
+TEST(ParticleMesh, TunedMatchesReferenceOnColumnLattices) {
+    // Rows of 64 nodes (periodic, a whole number of batches at every ISA) and of 60 (walls: 59
+    // cells, a tail of 4 particles per AVX-512 row).
+    compare_columns(Grid<2>::make({64, 48}, {0, 0}, {1, 0.75}, {true, true}));
+    compare_columns(Grid<2>::make({59, 40}, {-1, 0}, {1, 1}, {false, false}));
+    // 3D: two slabs (32 planes) of rows that cross the periodic seams in y and z; then walls with
+    // a row tail, 20 rows per plane and a partial last slab.
+    compare_columns(Grid<3>::make({32, 12, 32}, {0, 0, 0}, {1, 0.375, 1}, {true, true, true}));
+    compare_columns(Grid<3>::make({27, 20, 21}, {-1, 0, 0}, {1, 1, 1}, {false, false, false}));
 }
 
 TEST(ParticleMesh, TunedMatchesReference1D) { compare_all<1>(); }
