@@ -89,40 +89,70 @@ bool x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, st
 
 /// W neighbouring lines along a strided axis (y or z sweep): SIMD across the lines. Buffer entry m
 /// of lane l is buf[m * W + l]. False as soon as a footprint leaves the margin.
+///
+/// Where all lanes share a cell and the footprints advance node by node (the remeshed lattice),
+/// entries first … first + s − 1 of the latest particle wait in s registers, acc_k += w_k q; an
+/// entry is added to the buffer once no later footprint starts at or before it. That is one
+/// buffer update per node instead of s. A footprint that starts behind the window, or lanes in
+/// different cells, are added to the buffer directly (which the window's entries join later).
+/// One component at a time: the window takes s registers per component.
 template <class A, class S>
 bool panel(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_t ds, int n, int ncomp,
            real* buf, std::ptrdiff_t comp_stride, Margin mg) {
     const int G = mg.G;
     constexpr int W = width<A>;
     constexpr int s = S::support;
-    for (int i = 0; i < n; ++i) {
-        // Lines a stride apart (a mesh row or plane): no hardware stream follows them.
-        constexpr int prefetch_rows = 16;
-        if (i + prefetch_rows < n) {
-            __builtin_prefetch(d + (i + prefetch_rows) * ds, 0, 3);
-            for (int c = 0; c < ncomp; ++c) __builtin_prefetch(q[c] + (i + prefetch_rows) * qs, 0, 3);
-        }
-        const Batch<A> t = Batch<A>(real(i)) + Batch<A>::load_unaligned(d + i * ds);
-        const Batch<A> j = xsimd::floor(t + Batch<A>(real(cell_offset<S>)));
-        Batch<A> w[s];
-        S::weights(Batch<A>(t - j), w);
-        const real j0 = simd::first_lane<A>(j);
-        if (xsimd::all(j == Batch<A>(j0)) && mg.holds(j0 - S::shift + G, s)) {
-            const int first = int(j0) - S::shift + G;
-            for (int c = 0; c < ncomp; ++c) {
-                const Batch<A> qv = Batch<A>::load_unaligned(q[c] + i * qs);
-                real* b = buf + c * comp_stride + first * W;
-                for (int k = 0; k < s; ++k) xsimd::fma(w[k], qv, Batch<A>::load_aligned(b + k * W)).store_aligned(b + k * W);
+    constexpr int prefetch_rows = 16; // lines a stride apart (mesh rows or planes): no hardware stream follows them
+    for (int c = 0; c < ncomp; ++c) {
+        real* const b = buf + c * comp_stride;
+        Batch<A> acc[s];
+        for (auto& v : acc) v = Batch<A>(real(0));
+        int c0 = -1; // buffer entry of acc[0]; −1: no window
+        const auto add = [&](int m, const Batch<A>& v) PMF_LAMBDA_INLINE {
+            (Batch<A>::load_aligned(b + m * W) + v).store_aligned(b + m * W);
+        };
+        const auto flush = [&]() PMF_LAMBDA_INLINE {
+            if (c0 < 0) return;
+            for (int k = 0; k < s; ++k) add(c0 + k, acc[k]), acc[k] = Batch<A>(real(0));
+            c0 = -1;
+        };
+        for (int i = 0; i < n; ++i) {
+            if (i + prefetch_rows < n) {
+                if (c == 0) __builtin_prefetch(d + (i + prefetch_rows) * ds, 0, 3);
+                __builtin_prefetch(q[c] + (i + prefetch_rows) * qs, 0, 3);
             }
-        } else {
-            alignas(64) real dl[W];
-            Batch<A>::load_unaligned(d + i * ds).store_aligned(dl);
-            for (int l = 0; l < W; ++l) {
-                real qv[max_fields];
-                for (int c = 0; c < ncomp; ++c) qv[c] = q[c][i * qs + l];
-                if (!deposit_one<A, S>(buf + l, W, mg, i, dl[l], qv, ncomp, comp_stride)) return false;
+            const Batch<A> t = Batch<A>(real(i)) + Batch<A>::load_unaligned(d + i * ds);
+            const Batch<A> j = xsimd::floor(t + Batch<A>(real(cell_offset<S>)));
+            Batch<A> w[s];
+            S::weights(Batch<A>(t - j), w);
+            const real j0 = simd::first_lane<A>(j);
+            const Batch<A> qv = Batch<A>::load_unaligned(q[c] + i * qs);
+            if (xsimd::all(j == Batch<A>(j0)) && mg.holds(j0 - S::shift + G, s)) {
+                const int first = int(j0) - S::shift + G;
+                if (c0 >= 0 && first < c0) {
+                    for (int k = 0; k < s; ++k) add(first + k, w[k] * qv);
+                    continue;
+                }
+                if (c0 < 0 || first - c0 >= s) {
+                    flush();
+                    c0 = first;
+                }
+                while (c0 < first) { // entry c0 is complete: add it, slide the window by one
+                    add(c0, acc[0]);
+                    for (int k = 0; k + 1 < s; ++k) acc[k] = acc[k + 1];
+                    acc[s - 1] = Batch<A>(real(0));
+                    ++c0;
+                }
+                for (int k = 0; k < s; ++k) acc[k] = xsimd::fma(w[k], qv, acc[k]);
+            } else {
+                alignas(64) real dl[W], ql[W];
+                Batch<A>::load_unaligned(d + i * ds).store_aligned(dl);
+                qv.store_aligned(ql);
+                for (int l = 0; l < W; ++l)
+                    if (!deposit_one<A, S>(b + l, W, mg, i, dl[l], ql + l, 1, comp_stride)) return false;
             }
         }
+        flush();
     }
     return true;
 }
