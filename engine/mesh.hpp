@@ -136,10 +136,16 @@ class MeshField {
         m_ghost = ghost;
         constexpr std::ptrdiff_t a = std::ptrdiff_t(alignment / sizeof(real)); // values per 64 bytes
         const std::ptrdiff_t left = (ghost + a - 1) / a * a;                   // padding + ghosts
+        // Rows and planes are an odd number of 64-byte lines apart. A power-of-two stride (rows of
+        // 128 nodes, planes of 128²) maps a column of nodes to a few cache sets: a y or z sweep
+        // (the split remesh panels) then misses L1 and L2 on every node, at +13 % of the time of
+        // remesh_split/3d (planes of 128·126 vs 128·128 rows, same per-node work).
+        const auto odd_lines = [a](std::ptrdiff_t v) { return (v / a) % 2 == 0 ? v + a : v; };
         std::ptrdiff_t s = 1;
         for (int d = 0; d < D; ++d) {
             m_stride[d] = s;
             s *= d == 0 ? (left + grid.n[0] + ghost + a - 1) / a * a : grid.n[d] + 2 * ghost;
+            if (d + 1 < D) s = odd_lines(s);
         }
         // Each component is followed by at least 32 values of padding, so a full-width SIMD access
         // that runs past the last ghost row of a component (the lattice kernels go up to W + 2

@@ -68,6 +68,22 @@ TEST(ParticleSet, ResizeAppendRemovePermute) {
     EXPECT_THROW(s.remove_if(std::vector<std::uint8_t>(4)), Error);
 }
 
+TEST(MeshField, RowsAndPlanesAreAnOddNumberOfLinesApart) {
+    // engine/mesh.hpp: power-of-two strides put a column of nodes in a few cache sets.
+    constexpr std::ptrdiff_t a = std::ptrdiff_t(alignment / sizeof(real));
+    for (int ghost : {0, 3, 6}) {
+        MeshField<3> f(Grid<3>::periodic_box(128, 0.0, 1.0), 1, ghost);
+        const auto v = f.view();
+        EXPECT_EQ(reinterpret_cast<std::uintptr_t>(v.data) % alignment, 0u); // node 0 of every row stays aligned
+        for (int d = 1; d < 3; ++d) {
+            EXPECT_EQ(v.stride[d] % a, 0) << "axis " << d << ", ghost " << ghost;
+            EXPECT_EQ(v.stride[d] / a % 2, 1) << "axis " << d << ", ghost " << ghost;
+        }
+        EXPECT_GE(v.stride[1], 128 + 2 * ghost);
+        EXPECT_GE(v.stride[2], v.stride[1] * (128 + 2 * ghost));
+    }
+}
+
 TEST(MeshField, GhostFillPeriodicEvenOdd) {
     auto g = Grid<2>::make({8, 6}, {0, 0}, {1, 1}, {true, false}); // 8 x 7 nodes
     MeshField<2> f(g, 1, 2);
