@@ -49,6 +49,23 @@ inline bool deposit_one(real* buf, int lanes, Margin mg, int i, real d, const re
     return true;
 }
 
+/// Where the displacement changes sign inside a batch, its lanes sit in two neighbouring cells:
+/// cell c (c − lane along x) is e0 or e0 + 1 for e0 = the first lane's, or e0 − 1 or e0. Returns
+/// the lower cell and the mask of the lanes in it, or false (other spreads, or a non-finite δ).
+template <class A>
+PMF_INLINE bool two_cells(const Batch<A>& e, real e0, real& lower, xsimd::batch_bool<real, A>& in_lower) {
+    const auto same = e == Batch<A>(e0), above = e == Batch<A>(e0 + 1), below = e == Batch<A>(e0 - 1);
+    if (xsimd::all(same || above)) {
+        lower = e0, in_lower = same;
+        return true;
+    }
+    if (xsimd::all(same || below)) {
+        lower = e0 - 1, in_lower = below;
+        return true;
+    }
+    return false;
+}
+
 /// Particles of a contiguous line (x sweep): SIMD over W consecutive particles. False as soon as
 /// a footprint leaves the margin (the buffer is then partly filled).
 template <class A, class S>
@@ -57,6 +74,7 @@ bool x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, st
     constexpr int W = width<A>;
     constexpr int s = S::support;
     const Batch<A> lane = simd::iota<A>();
+    xsimd::batch_bool<real, A> lower;
     int i = 0;
     for (; i + W <= n; i += W) {
         const Batch<A> t = lane + Batch<A>(real(i)) + Batch<A>::load_unaligned(d + i);
@@ -70,6 +88,20 @@ bool x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, st
                 Batch<A> v[s];
                 for (int k = 0; k < s; ++k) v[k] = w[k] * qv;
                 simd::scatter_row<s, A>(buf + c * comp_stride + G + int(j0) - S::shift, v);
+            }
+        } else if (real e; two_cells<A>(j - lane, j0, e, lower) && mg.holds(G + e - S::shift, W + s)) {
+            // Two lattice groups a cell apart: a scatter_row each, with the other group's lanes zero.
+            const Batch<A> zero(real(0));
+            for (int c = 0; c < ncomp; ++c) {
+                const Batch<A> qv = Batch<A>::load_unaligned(q[c] + i);
+                Batch<A> v[s], u[s];
+                for (int k = 0; k < s; ++k) {
+                    const Batch<A> wq = w[k] * qv;
+                    v[k] = xsimd::select(lower, wq, zero), u[k] = xsimd::select(lower, zero, wq);
+                }
+                real* const b = buf + c * comp_stride + G + int(e) - S::shift;
+                simd::scatter_row<s, A>(b, v);
+                simd::scatter_row<s, A>(b + 1, u);
             }
         } else {
             for (int l = 0; l < W; ++l) {
@@ -108,6 +140,7 @@ bool panel(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_
         Batch<A> acc[s];
         for (auto& v : acc) v = Batch<A>(real(0));
         int c0 = -1; // buffer entry of acc[0]; −1: no window
+        xsimd::batch_bool<real, A> lower;
         const auto add = [&](int m, const Batch<A>& v) PMF_LAMBDA_INLINE {
             (Batch<A>::load_aligned(b + m * W) + v).store_aligned(b + m * W);
         };
@@ -144,6 +177,14 @@ bool panel(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_
                     ++c0;
                 }
                 for (int k = 0; k < s; ++k) acc[k] = xsimd::fma(w[k], qv, acc[k]);
+            } else if (real e; two_cells<A>(j, j0, e, lower) && mg.holds(e - S::shift + G, s + 1)) {
+                // Lanes in two neighbouring cells: s + 1 entries from the lower one, each lane's
+                // weights placed at its own offset, straight to the buffer (the window joins later).
+                const int first = int(e) - S::shift + G;
+                const Batch<A> zero(real(0));
+                add(first, xsimd::select(lower, w[0], zero) * qv);
+                for (int k = 1; k < s; ++k) add(first + k, xsimd::select(lower, w[k], w[k - 1]) * qv);
+                add(first + s, xsimd::select(lower, zero, w[s - 1]) * qv);
             } else {
                 alignas(64) real dl[W], ql[W];
                 Batch<A>::load_unaligned(d + i * ds).store_aligned(dl);
