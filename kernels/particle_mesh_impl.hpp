@@ -257,6 +257,42 @@ PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S
     }
 }
 
+/// Two lattice groups of a batch one cell apart along axis `a` (lower group first, masks m_lo and
+/// m_hi): one footprint of s + 1 nodes along a, whose weights are u_k = m_lo w_a,k + m_hi w_a,k−1
+/// (each lane's own weights at its own offset), s along the other axes. That is (s + 1) s^(D−2)
+/// rows, or s^(D−1) rows one node wider along x, where the groups one after the other take
+/// 2 s^(D−1). Where the displacement changes sign inside a batch this is the usual case.
+template <class A, class S, int D, int a>
+PMF_INLINE void deposit_adjacent(const P2MContext<D>& c, const BatchLocation<A, S, D>& l, std::size_t p,
+                                 std::ptrdiff_t base, const Batch<A>& m_lo, const Batch<A>& m_hi,
+                                 const Batch<A>* keep, int only) {
+    constexpr int s = S::support;
+    Batch<A> u[s + 1];
+    u[0] = l.w[a][0] * m_lo;
+    for (int k = 1; k < s; ++k) u[k] = xsimd::fma(l.w[a][k], m_lo, l.w[a][k - 1] * m_hi);
+    u[s] = l.w[a][s - 1] * m_hi;
+    // Weights per axis: the blended ones along a, the located ones elsewhere.
+    const auto w = [&](int d, int k) PMF_LAMBDA_INLINE { return d == a ? u[k] : l.w[d][k]; };
+    constexpr int ny = D >= 2 ? (a == 1 ? s + 1 : s) : 1, nz = D == 3 ? (a == 2 ? s + 1 : s) : 1;
+    for (int f = only < 0 ? 0 : only; f < (only < 0 ? c.a.ncomp : only + 1); ++f) {
+        Batch<A> q = Batch<A>::load_unaligned(c.a.values[f] + p);
+        if (keep) q *= *keep;
+        real* const out = c.a.out.comp(f) + base;
+        for (int k = 0; k < nz; ++k)
+            for (int j = 0; j < ny; ++j) {
+                Batch<A> wr = q;
+                if constexpr (D >= 2) wr *= w(1, j);
+                if constexpr (D == 3) wr *= w(2, k);
+                const std::ptrdiff_t row = (D >= 2 ? j * c.a.out.stride[1] : 0) + (D == 3 ? k * c.a.out.stride[D - 1] : 0);
+                if constexpr (a == 0) {
+                    deposit_row<s + 1, A>(out + row, u, wr);
+                } else {
+                    deposit_row<s, A>(out + row, l.w[0], wr);
+                }
+            }
+    }
+}
+
 /// q · w_k(y): the stencil's own form where it has one, else the weights times q.
 template <class S, class T>
 PMF_INLINE void weights_scaled(T y, T q, T* w) {
@@ -443,12 +479,27 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
                 for (int j = 0; j < W; ++j)
                     if (!keep || k[j] != 0) one(p + j);
         };
+        // Two groups one node apart along one axis: one footprint a node longer along it.
+        const auto adjacent = [&](const typename BatchLocation<A, S, D>::Group* gr) PMF_LAMBDA_INLINE {
+            const int lo = gr[0].first_node < gr[1].first_node ? 0 : 1;
+            const std::ptrdiff_t step = gr[1 - lo].first_node - gr[lo].first_node;
+            bool done = false;
+            simd::static_for<D>([&](auto ac) PMF_LAMBDA_INLINE {
+                constexpr int ax = decltype(ac)::value;
+                if (!done && step == c.a.out.stride[ax]) {
+                    deposit_adjacent<A, S, D, ax>(c, l, p, gr[lo].first_node, gr[lo].mask, gr[1 - lo].mask, keep, f);
+                    done = true;
+                }
+            });
+            return done;
+        };
         const bool lattice = l.in_domain && l.lattice_after_unwrap(c.geo);
         if (!(l.in_domain && l.slow_axis_within(band_lo, band_hi))) {
             each_lane();
         } else if (lattice) {
             deposit_lattice(c, l, p, l.first_node(c.a.out), keep, f);
-        } else if ((ng = l.groups(c.a.out, g)) > 0) {
+        } else if ((ng = l.groups(c.a.out, g)) == 2 && adjacent(g)) {
+        } else if (ng > 0) {
             for (int k = 0; k < ng; ++k) {
                 const Batch<A> m = keep ? g[k].mask * *keep : g[k].mask;
                 if (xsimd::any(m != Batch<A>(real(0)))) deposit_lattice(c, l, p, g[k].first_node, &m, f);
