@@ -578,36 +578,56 @@ inline void gather_scalar(const M2PArgs<D>& a, const ScalarLocation<A, S, D>& l,
     }
 }
 
-/// Σ over the support^(D−1) rows of wr · (Σ_k w_x,k · row[k + lane]) for one component: the
-/// interpolated values of W lattice particles whose first node is `in`.
-///   Unaligned: four (support) unaligned loads per row, most of them split across cache lines.
+/// Σ over rows of wr · (Σ_k w_x,k · row[k + lane]), k < SX, for one component: the interpolated
+/// values of W lattice particles whose first node is `in`; rows(f) calls f(row offset, wr) for each
+/// row of the footprint.
+///   Unaligned: SX unaligned loads per row, most of them split across cache lines.
 ///   Aligned (AVX-512, rows of the view 64-byte aligned, `in` R values past a boundary): the row's
 ///   aligned vectors are loaded once and the windows formed by lane alignment (valignq).
-template <class A, class S, int D, int R>
-PMF_INLINE Batch<A> gather_component(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, const real* in) {
-    constexpr int s = S::support, W = width<A>;
-    Batch<A> acc[s];
-    for (int k = 0; k < s; ++k) acc[k] = Batch<A>(real(0));
+template <class A, int SX, int R, class Rows>
+PMF_INLINE Batch<A> gather_rows(const real* in, const Batch<A>* wx, Rows&& rows) {
+    constexpr int W = width<A>;
+    Batch<A> acc[SX];
+    for (int k = 0; k < SX; ++k) acc[k] = Batch<A>(real(0));
     if constexpr (R < 0) {
-        for_each_row(l, a.in, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
-            for (int k = 0; k < s; ++k) acc[k] = xsimd::fma(wr, Batch<A>::load_unaligned(in + row + k), acc[k]);
+        rows([&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
+            for (int k = 0; k < SX; ++k) acc[k] = xsimd::fma(wr, Batch<A>::load_unaligned(in + row + k), acc[k]);
         });
     } else {
-        constexpr int M = (R + s + W - 2) / W + 1; // aligned vectors under lanes R .. R + s + W − 2
+        constexpr int M = (R + SX + W - 2) / W + 1; // aligned vectors under lanes R .. R + SX + W − 2
         const real* const in0 = in - R;
-        for_each_row(l, a.in, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
+        rows([&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
             Batch<A> v[M];
             for (int m = 0; m < M; ++m) v[m] = Batch<A>::load_aligned(in0 + row + m * W);
-            simd::static_for<s>([&](auto kc) PMF_LAMBDA_INLINE {
+            simd::static_for<SX>([&](auto kc) PMF_LAMBDA_INLINE {
                 constexpr int k = decltype(kc)::value, q = R + k;
                 if constexpr (q % W == 0) acc[k] = xsimd::fma(wr, v[q / W], acc[k]);
                 else acc[k] = xsimd::fma(wr, simd::window<q % W, A>(v[q / W], v[q / W + 1]), acc[k]);
             });
         });
     }
-    Batch<A> r = l.w[0][0] * acc[0];
-    for (int k = 1; k < s; ++k) r = xsimd::fma(l.w[0][k], acc[k], r);
+    Batch<A> r = wx[0] * acc[0];
+    for (int k = 1; k < SX; ++k) r = xsimd::fma(wx[k], acc[k], r);
     return r;
+}
+
+/// gather_rows for component f at first node `base`, with the aligned form when the rows allow it.
+template <class A, int SX, class D_args, class Rows>
+PMF_INLINE Batch<A> gather_at(const D_args& a, bool aligned_rows, int f, std::ptrdiff_t base, const Batch<A>* wx,
+                              Rows&& rows) {
+    constexpr int W = width<A>;
+    const real* const in = a.in.comp(f) + base;
+    Batch<A> res;
+    if constexpr (simd::is_avx512<A>) {
+        if (aligned_rows) {
+            const int r = int(reinterpret_cast<std::uintptr_t>(in) / sizeof(real) % W);
+            simd::static_for<W>([&](auto rc) PMF_LAMBDA_INLINE {
+                if (r == decltype(rc)::value) res = gather_rows<A, SX, decltype(rc)::value>(in, wx, rows);
+            });
+            return res;
+        }
+    }
+    return gather_rows<A, SX, -1>(in, wx, rows);
 }
 
 /// W lattice particles with first node `base`; out[f] = result (mask == nullptr) or += mask · result.
@@ -615,24 +635,40 @@ template <class A, class S, int D>
 PMF_INLINE void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, bool aligned_rows,
                                std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask,
                                std::type_identity_t<Batch<A>>* out) {
-    constexpr int W = width<A>;
-    const int r = int(reinterpret_cast<std::uintptr_t>(a.in.data + base) / sizeof(real) % W);
     for (int f = 0; f < a.ncomp; ++f) {
-        const real* const in = a.in.comp(f) + base;
-        prefetch_next_row<S, D, 0>(in, a.in);
-        Batch<A> res;
-        if constexpr (simd::is_avx512<A>) {
-            if (aligned_rows) {
-                simd::static_for<W>([&](auto rc) PMF_LAMBDA_INLINE {
-                    if (r == decltype(rc)::value) res = gather_component<A, S, D, decltype(rc)::value>(a, l, in);
-                });
-            } else {
-                res = gather_component<A, S, D, -1>(a, l, in);
-            }
-        } else {
-            res = gather_component<A, S, D, -1>(a, l, in);
-        }
+        prefetch_next_row<S, D, 0>(a.in.comp(f) + base, a.in);
+        const Batch<A> res = gather_at<A, S::support>(a, aligned_rows, f, base, l.w[0], [&](auto&& g) PMF_LAMBDA_INLINE {
+            for_each_row(l, a.in, g);
+        });
         out[f] = mask ? xsimd::fma(*mask, res, out[f]) : res;
+    }
+}
+
+/// Two lattice groups one node apart along axis `a` (lower group's first node `base`, masks m_lo
+/// and m_hi): one footprint s + 1 nodes long along a with the blended weights of deposit_adjacent,
+/// where the groups one after the other take two gathers.
+template <class A, class S, int D, int a>
+PMF_INLINE void gather_adjacent(const M2PArgs<D>& args, const BatchLocation<A, S, D>& l, bool aligned_rows,
+                                std::ptrdiff_t base, const Batch<A>& m_lo, const Batch<A>& m_hi,
+                                std::type_identity_t<Batch<A>>* out) {
+    constexpr int s = S::support;
+    Batch<A> u[s + 1];
+    u[0] = l.w[a][0] * m_lo;
+    for (int k = 1; k < s; ++k) u[k] = xsimd::fma(l.w[a][k], m_lo, l.w[a][k - 1] * m_hi);
+    u[s] = l.w[a][s - 1] * m_hi;
+    constexpr int ny = D >= 2 ? (a == 1 ? s + 1 : s) : 1, nz = D == 3 ? (a == 2 ? s + 1 : s) : 1;
+    const auto rows = [&](auto&& g) PMF_LAMBDA_INLINE {
+        for (int k = 0; k < nz; ++k)
+            for (int j = 0; j < ny; ++j) {
+                Batch<A> wr(real(1));
+                if constexpr (D >= 2) wr = a == 1 ? u[j] : l.w[1][j];
+                if constexpr (D == 3) wr *= a == 2 ? u[k] : l.w[2][k];
+                g((D >= 2 ? j * args.in.stride[1] : 0) + (D == 3 ? k * args.in.stride[D - 1] : 0), wr);
+            }
+    };
+    for (int f = 0; f < args.ncomp; ++f) {
+        if constexpr (a == 0) out[f] = gather_at<A, s + 1>(args, aligned_rows, f, base, u, rows);
+        else out[f] = gather_at<A, s>(args, aligned_rows, f, base, l.w[0], rows);
     }
 }
 
@@ -657,6 +693,20 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
         std::size_t p = b;
         for (; p + W <= e; p += W) {
             BatchLocation<A, S, D> l(geo, a.pos, p);
+            // Two groups one node apart along one axis: one footprint a node longer along it.
+            const auto adjacent = [&](const typename BatchLocation<A, S, D>::Group* gr, Batch<A>* o) PMF_LAMBDA_INLINE {
+                const int lo = gr[0].first_node < gr[1].first_node ? 0 : 1;
+                const std::ptrdiff_t step = gr[1 - lo].first_node - gr[lo].first_node;
+                bool done = false;
+                simd::static_for<D>([&](auto ac) PMF_LAMBDA_INLINE {
+                    constexpr int ax = decltype(ac)::value;
+                    if (!done && step == a.in.stride[ax]) {
+                        gather_adjacent<A, S, D, ax>(a, l, aligned_rows, gr[lo].first_node, gr[lo].mask, gr[1 - lo].mask, o);
+                        done = true;
+                    }
+                });
+                return done;
+            };
             typename BatchLocation<A, S, D>::Group g[W];
             Batch<A> out[max_fields];
             int ng = 0;
@@ -665,7 +715,8 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
                 continue;
             } else if (l.lattice_after_unwrap(geo)) {
                 gather_lattice(a, l, aligned_rows, l.first_node(a.in), nullptr, out);
-            } else if ((ng = l.groups(a.in, g)) > 0) {
+            } else if ((ng = l.groups(a.in, g)) == 2 && adjacent(g, out)) {
+            } else if (ng > 0) {
                 for (int f = 0; f < a.ncomp; ++f) out[f] = Batch<A>(real(0));
                 for (int k = 0; k < ng; ++k) gather_lattice(a, l, aligned_rows, g[k].first_node, &g[k].mask, out);
             } else {
