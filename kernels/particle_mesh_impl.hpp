@@ -257,6 +257,33 @@ PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S
     }
 }
 
+/// The weights along axis `a` of two lattice groups one node apart along it (masks m_lo, m_hi):
+/// u_k = m_lo w_a,k + m_hi w_a,k−1, k = 0..s, each lane's own weights at its own offset.
+template <class A, class S, int D, int a>
+PMF_INLINE void blended_weights(const BatchLocation<A, S, D>& l, const Batch<A>& m_lo, const Batch<A>& m_hi,
+                                Batch<A> (&u)[S::support + 1]) {
+    constexpr int s = S::support;
+    u[0] = l.w[a][0] * m_lo;
+    for (int k = 1; k < s; ++k) u[k] = xsimd::fma(l.w[a][k], m_lo, l.w[a][k - 1] * m_hi);
+    u[s] = l.w[a][s - 1] * m_hi;
+}
+
+/// If the two groups gr[0], gr[1] of a batch are one node apart along one axis (strides of the
+/// view), calls f(axis as a std::integral_constant, lower group, upper group) and returns true.
+template <int D, class G, class F>
+PMF_INLINE bool with_adjacent_axis(const G* gr, const std::array<std::ptrdiff_t, D>& stride, F&& f) {
+    const int lo = gr[0].first_node < gr[1].first_node ? 0 : 1;
+    const std::ptrdiff_t step = gr[1 - lo].first_node - gr[lo].first_node;
+    bool done = false;
+    simd::static_for<D>([&](auto ac) PMF_LAMBDA_INLINE {
+        if (!done && step == stride[decltype(ac)::value]) {
+            f(ac, gr[lo], gr[1 - lo]);
+            done = true;
+        }
+    });
+    return done;
+}
+
 /// Two lattice groups of a batch one cell apart along axis `a` (lower group first, masks m_lo and
 /// m_hi): one footprint of s + 1 nodes along a, whose weights are u_k = m_lo w_a,k + m_hi w_a,k−1
 /// (each lane's own weights at its own offset), s along the other axes. That is (s + 1) s^(D−2)
@@ -268,9 +295,7 @@ PMF_INLINE void deposit_adjacent(const P2MContext<D>& c, const BatchLocation<A, 
                                  const Batch<A>* keep, int only) {
     constexpr int s = S::support;
     Batch<A> u[s + 1];
-    u[0] = l.w[a][0] * m_lo;
-    for (int k = 1; k < s; ++k) u[k] = xsimd::fma(l.w[a][k], m_lo, l.w[a][k - 1] * m_hi);
-    u[s] = l.w[a][s - 1] * m_hi;
+    blended_weights<A, S, D, a>(l, m_lo, m_hi, u);
     // Weights per axis: the blended ones along a, the located ones elsewhere.
     const auto w = [&](int d, int k) PMF_LAMBDA_INLINE { return d == a ? u[k] : l.w[d][k]; };
     constexpr int ny = D >= 2 ? (a == 1 ? s + 1 : s) : 1, nz = D == 3 ? (a == 2 ? s + 1 : s) : 1;
@@ -481,17 +506,9 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
         };
         // Two groups one node apart along one axis: one footprint a node longer along it.
         const auto adjacent = [&](const typename BatchLocation<A, S, D>::Group* gr) PMF_LAMBDA_INLINE {
-            const int lo = gr[0].first_node < gr[1].first_node ? 0 : 1;
-            const std::ptrdiff_t step = gr[1 - lo].first_node - gr[lo].first_node;
-            bool done = false;
-            simd::static_for<D>([&](auto ac) PMF_LAMBDA_INLINE {
-                constexpr int ax = decltype(ac)::value;
-                if (!done && step == c.a.out.stride[ax]) {
-                    deposit_adjacent<A, S, D, ax>(c, l, p, gr[lo].first_node, gr[lo].mask, gr[1 - lo].mask, keep, f);
-                    done = true;
-                }
+            return with_adjacent_axis<D>(gr, c.a.out.stride, [&](auto ac, const auto& lo, const auto& hi) PMF_LAMBDA_INLINE {
+                deposit_adjacent<A, S, D, decltype(ac)::value>(c, l, p, lo.first_node, lo.mask, hi.mask, keep, f);
             });
-            return done;
         };
         const bool lattice = l.in_domain && l.lattice_after_unwrap(c.geo);
         if (!(l.in_domain && l.slow_axis_within(band_lo, band_hi))) {
@@ -653,9 +670,7 @@ PMF_INLINE void gather_adjacent(const M2PArgs<D>& args, const BatchLocation<A, S
                                 std::type_identity_t<Batch<A>>* out) {
     constexpr int s = S::support;
     Batch<A> u[s + 1];
-    u[0] = l.w[a][0] * m_lo;
-    for (int k = 1; k < s; ++k) u[k] = xsimd::fma(l.w[a][k], m_lo, l.w[a][k - 1] * m_hi);
-    u[s] = l.w[a][s - 1] * m_hi;
+    blended_weights<A, S, D, a>(l, m_lo, m_hi, u);
     constexpr int ny = D >= 2 ? (a == 1 ? s + 1 : s) : 1, nz = D == 3 ? (a == 2 ? s + 1 : s) : 1;
     const auto rows = [&](auto&& g) PMF_LAMBDA_INLINE {
         for (int k = 0; k < nz; ++k)
@@ -695,17 +710,9 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
             BatchLocation<A, S, D> l(geo, a.pos, p);
             // Two groups one node apart along one axis: one footprint a node longer along it.
             const auto adjacent = [&](const typename BatchLocation<A, S, D>::Group* gr, Batch<A>* o) PMF_LAMBDA_INLINE {
-                const int lo = gr[0].first_node < gr[1].first_node ? 0 : 1;
-                const std::ptrdiff_t step = gr[1 - lo].first_node - gr[lo].first_node;
-                bool done = false;
-                simd::static_for<D>([&](auto ac) PMF_LAMBDA_INLINE {
-                    constexpr int ax = decltype(ac)::value;
-                    if (!done && step == a.in.stride[ax]) {
-                        gather_adjacent<A, S, D, ax>(a, l, aligned_rows, gr[lo].first_node, gr[lo].mask, gr[1 - lo].mask, o);
-                        done = true;
-                    }
+                return with_adjacent_axis<D>(gr, a.in.stride, [&](auto ac, const auto& lo, const auto& hi) PMF_LAMBDA_INLINE {
+                    gather_adjacent<A, S, D, decltype(ac)::value>(a, l, aligned_rows, lo.first_node, lo.mask, hi.mask, o);
                 });
-                return done;
             };
             typename BatchLocation<A, S, D>::Group g[W];
             Batch<A> out[max_fields];
