@@ -143,8 +143,10 @@ void fill_sweep_fields(MeshField<D>& q, MeshField<D>& disp, double amp, unsigned
     });
 }
 
-template <int D>
-void compare_sweeps() {
+/// Tuned sweep vs reference for every axis, stencil, ISA, periodic and walled, with q and the
+/// displacement from fill(q, disp, grid, axis).
+template <int D, class Fill>
+void compare_sweeps_with(Fill&& fill) {
     for (bool periodic : {true, false})
         for (int axis = 0; axis < D; ++axis)
             for (auto name : stencil_names)
@@ -153,7 +155,7 @@ void compare_sweeps() {
                                  std::string(to_string(isa)) + (periodic ? " periodic" : " walls"));
                     const auto g = sweep_grid<D>(periodic);
                     MeshField<D> q(g, 2, 0), disp(g, 1, 0);
-                    fill_sweep_fields(q, disp, axis == D - 1 && !periodic ? 1.5 : 3.7, 3 + axis);
+                    fill(q, disp, g, axis);
                     MeshField<D> ref = q;
                     SweepArgs<D> a;
                     a.ncomp = 2;
@@ -173,43 +175,29 @@ void compare_sweeps() {
                 }
 }
 
+template <int D>
+void compare_sweeps() {
+    compare_sweeps_with<D>([](MeshField<D>& q, MeshField<D>& disp, const Grid<D>& g, int axis) {
+        fill_sweep_fields(q, disp, axis == D - 1 && !g.periodic[axis] ? 1.5 : 3.7, 3 + axis);
+    });
+}
+
 /// The panels' register window (remesh_split_impl.hpp panel): a displacement that depends on the
 /// node along the sweep only, so that the W lines of a panel share their cells, smooth but with
 /// jumps: +1.6 cells on every 5th node (the next footprint starts behind the window) and −4.5 on
 /// every 11th (the next one starts past it, and the line needs more than the first margin).
 template <int D>
 void compare_windowed_sweeps() {
-    for (bool periodic : {true, false})
-        for (int axis = 0; axis < D; ++axis)
-            for (auto name : stencil_names)
-                for (Isa isa : available_isas()) {
-                    SCOPED_TRACE(std::string(name) + " axis " + std::to_string(axis) + " " +
-                                 std::string(to_string(isa)) + (periodic ? " periodic" : " walls"));
-                    const auto g = sweep_grid<D>(periodic);
-                    MeshField<D> q(g, 2, 0), disp(g, 1, 0);
-                    fill_sweep_fields(q, disp, 0, 5 + axis);
-                    const bool wall = !g.periodic[axis];
-                    for_each_node<D>(g.n, [&](const Index<D>& i) {
-                        const int k = i[axis];
-                        double d = 0.8 * std::sin(0.37 * k) + (k % 5 == 2 ? 1.6 : 0) - (k % 11 == 7 ? 4.5 : 0);
-                        if (wall && (k + d < 0 || k + d > g.n[axis] - 1)) d = 0; // stay between the walls
-                        disp.view().at(0, i) = real(d);
-                    });
-                    MeshField<D> ref = q;
-                    SweepArgs<D> a;
-                    a.ncomp = 2;
-                    a.axis = axis;
-                    a.disp = disp.view();
-                    a.rules[0] = wall ? std::array{Ghost::even, Ghost::odd} : std::array{Ghost::periodic, Ghost::periodic};
-                    a.rules[1] = wall ? std::array{Ghost::odd, Ghost::even} : a.rules[0];
-                    a.q = ref.view();
-                    reference::remesh_sweep(name, a);
-                    a.q = q.view();
-                    remesh_sweep(name, a, isa);
-                    const double scale = std::max(test::max_abs(ref, 0), test::max_abs(ref, 1));
-                    EXPECT_LE(test::max_abs_diff(ref, q, 0), 1e-12 * scale); // as in compare_sweeps
-                    EXPECT_LE(test::max_abs_diff(ref, q, 1), 1e-12 * scale);
-                }
+    compare_sweeps_with<D>([](MeshField<D>& q, MeshField<D>& disp, const Grid<D>& g, int axis) {
+        fill_sweep_fields(q, disp, 0, 5 + axis);
+        const bool wall = !g.periodic[axis];
+        for_each_node<D>(g.n, [&](const Index<D>& i) {
+            const int k = i[axis];
+            double d = 0.8 * std::sin(0.37 * k) + (k % 5 == 2 ? 1.6 : 0) - (k % 11 == 7 ? 4.5 : 0);
+            if (wall && (k + d < 0 || k + d > g.n[axis] - 1)) d = 0; // stay between the walls
+            disp.view().at(0, i) = real(d);
+        });
+    });
 }
 
 } // namespace
