@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <vector>
 
@@ -110,27 +111,32 @@ struct ExtendedLine {
     double delta(int i) const { return d[i + 2]; }
 };
 
-/// Limited Λ2 remeshing of one line (KERNELS.md §3): interface i−½ gets, from particle i−1's
+/// Limiters of the limited Λ2 on one line (KERNELS.md §3): interface i−½ gets, from particle i−1's
 /// fractional position afl = t − nint(t) and the slopes ΔS_k = S_{k+1} − S_k, the limiter
 /// L(ΔS_{i−1}, ΔS_up, afl) with ΔS_up = ΔS_{i−2} if afl ≥ 0 else ΔS_i (SCALES' van Leer limiter, or
-/// the TVD one: stencil.hpp). Particle i then uses L₋ = L(i−½), L₊ = L(i+½).
+/// the TVD one: stencil.hpp). lmin[i] ← min(lmin[i], L) where the line has a slope (ΔS_{i−1} ≠ 0).
 template <double (*Limiter)(double, double, double)>
-void limited_line(const ExtendedLine& e, std::vector<double>& lim, real* buf, int G) {
-    const int n = e.n;
-    lim.assign(n + 1, 0.0);
-    for (int i = 0; i <= n; ++i) {
+void line_limiters(const ExtendedLine& e, std::vector<double>& lim, std::vector<double>& lmin) {
+    lim.resize(std::size_t(e.n + 1));
+    for (int i = 0; i <= e.n; ++i) {
         const int p = i - 1;
         const double t = p + e.delta(p);
         const double afl = t - std::floor(t + 0.5);
         const double ds = e.S(p + 1) - e.S(p);
         const double up = afl >= 0 ? e.S(p) - e.S(p - 1) : e.S(p + 2) - e.S(p + 1);
-        lim[i] = Limiter(ds, up, afl);
+        lim[std::size_t(i)] = Limiter(ds, up, afl);
+        if (ds != 0) lmin[std::size_t(i)] = std::min(lmin[std::size_t(i)], lim[std::size_t(i)]);
     }
-    for (int i = 0; i < n; ++i) {
+}
+
+/// Limited Λ2 remeshing of one line with the interface limiters `lim`: particle i uses
+/// L₋ = lim[i], L₊ = lim[i + 1].
+void limited_line(const ExtendedLine& e, const std::vector<double>& lim, real* buf, int G) {
+    for (int i = 0; i < e.n; ++i) {
         const double t = i + e.delta(i);
         const double j = std::floor(t + 0.5);
         double w[3];
-        LimitedLambda2::weights(t - j, lim[i], lim[i + 1], w);
+        LimitedLambda2::weights(t - j, lim[std::size_t(i)], lim[std::size_t(i) + 1], w);
         for (int k = 0; k < 3; ++k) buf[int(j) - 1 + k + G] += real(w[k] * e.S(i));
     }
 }
@@ -138,14 +144,18 @@ void limited_line(const ExtendedLine& e, std::vector<double>& lim, real* buf, in
 template <int D, double (*Limiter)(double, double, double)>
 void limited_sweep(const SweepArgs<D>& a, int G) {
     const int ax = a.axis, n = a.q.n[ax];
+    const double kappa = a.limiter_coupling;
     std::array<int, D> count = a.q.n;
     count[ax] = 1;
     std::ptrdiff_t nlines = 1;
     for (int d = 0; d < D; ++d) nlines *= count[d];
 #pragma omp parallel
     {
-        ExtendedLine e;
-        std::vector<double> lim;
+        // every component's line and limiters first when they are coupled, one at a time otherwise
+        const std::size_t held = kappa > 0 ? std::size_t(a.ncomp) : 1;
+        std::vector<ExtendedLine> e(held);
+        std::vector<std::vector<double>> lim(held);
+        std::vector<double> lmin;
         std::vector<real> buf;
 #pragma omp for schedule(static)
         for (std::ptrdiff_t l = 0; l < nlines; ++l) {
@@ -156,13 +166,25 @@ void limited_sweep(const SweepArgs<D>& a, int G) {
                 r /= count[d];
             }
             const real* disp = a.disp.comp(0) + a.disp.offset(first);
+            auto line = [&](int c) { return a.q.comp(c) + a.q.offset(first); };
+            auto prepare = [&](int c, std::size_t k) {
+                e[k].build(line(c), a.q.stride[ax], disp, a.disp.stride[ax], n, a.rules[c][0], a.rules[c][1]);
+                line_limiters<Limiter>(e[k], lim[k], lmin);
+            };
+            lmin.assign(std::size_t(n + 1), std::numeric_limits<double>::infinity());
+            if (kappa > 0)
+                for (int c = 0; c < a.ncomp; ++c) prepare(c, std::size_t(c));
             for (int c = 0; c < a.ncomp; ++c) {
-                real* q = a.q.comp(c) + a.q.offset(first);
-                e.build(q, a.q.stride[ax], disp, a.disp.stride[ax], n, a.rules[c][0], a.rules[c][1]);
+                const std::size_t k = kappa > 0 ? std::size_t(c) : 0;
+                if (kappa == 0) prepare(c, 0);
+                else // lmin = ∞: no component has a slope there; where this one has none, its own L is arbitrary
+                    for (std::size_t i = 0; i <= std::size_t(n); ++i)
+                        if (lmin[i] != std::numeric_limits<double>::infinity()) lim[k][i] -= kappa * (lim[k][i] - lmin[i]);
                 buf.assign(std::size_t(n + 2 * G), real(0));
-                limited_line<Limiter>(e, lim, buf.data(), G);
+                limited_line(e[k], lim[k], buf.data(), G);
                 fold_line(buf.data(), 1, n, G, a.rules[c][0], a.rules[c][1]);
-                for (int i = 0; i < n; ++i) q[i * a.q.stride[ax]] = buf[i + G];
+                real* q = line(c);
+                for (int i = 0; i < n; ++i) q[i * a.q.stride[ax]] = buf[std::size_t(i + G)];
             }
         }
     }
@@ -216,6 +238,10 @@ int check_sweep_shapes(std::string_view stencil, const SweepArgs<D>& a, std::str
     require(a.axis >= 0 && a.axis < D, where, "axis ", a.axis, " (allowed 0..", D - 1, ")");
     require(a.ncomp >= 1 && a.ncomp <= max_fields, where, "ncomp = ", a.ncomp, " (allowed 1..", max_fields, ")");
     require(a.q.data && a.disp.data, where, "empty mesh view");
+    require(a.limiter_coupling >= 0 && a.limiter_coupling <= 1, where, "limiter_coupling = ", a.limiter_coupling,
+            " (allowed 0..1)");
+    require(a.limiter_coupling == 0 || is_limited(stencil), where, "limiter_coupling = ", a.limiter_coupling,
+            " with ", stencil, ": only the limited Λ2 has limiters");
     require(a.q.ncomp >= a.ncomp, where, "q has ", a.q.ncomp, " components, ", a.ncomp, " requested");
     for (int d = 0; d < D; ++d)
         require(a.q.n[d] == a.disp.n[d], where, "q and disp differ on axis ", d, ": ", a.q.n[d], " vs ", a.disp.n[d]);

@@ -15,7 +15,8 @@
 //
 // The limited Λ2 ("lambda2_limited": SCALES' van Leer limiter, KERNELS.md §3; "lambda2_tvd": the
 // TVD-maximal limiter of stencil.hpp) computes per component the limiter of every interface from
-// the slopes of q along the line and is run by a scalar line routine.
+// the slopes of q along the line (coupled across the components by SweepArgs::limiter_coupling)
+// and is run by a scalar line routine.
 #pragma once
 #include "engine/isa.hpp"
 #include "engine/mesh.hpp"
@@ -32,6 +33,14 @@ struct SweepArgs {
     int axis = 0;
     MeshView<D> disp;      ///< component 0: displacement along `axis`, in cells, at every node
     std::array<std::array<Ghost, 2>, max_fields> rules{}; ///< per component: {low, high} side along axis
+    /// Limited Λ2 only, κ ∈ [0, 1]: component c takes at each interface L = L_c − κ (L_c − L_min),
+    /// L_min the smallest limiter of the components that have a slope there. κ = 0: each its own
+    /// limiter (SCALES); κ = 1: shared weights (where a component has no slope its own L is
+    /// arbitrary and takes L_min too), so components proportional to one another across a
+    /// jump stay so (ρu = uρ and E = p/(γ−1) + ½u²ρ keep u and p exact across a contact). Any L
+    /// between 0 and a component's own TVD bound keeps it TVD (stencil.hpp limiter_tvd), so every κ
+    /// does.
+    double limiter_coupling = 0;
 };
 
 /// One tuned sweep with a stencil of stencil.hpp, "lambda2_limited" or "lambda2_tvd".

@@ -176,7 +176,7 @@ class GasSim final : public Simulation {
                                        limited_kernel(s), parse_sensor(s.get_string("numerics.sensor")),
                                        s.get_real("numerics.sensor_threshold"),
                                        s.get_real("numerics.sensor_velocity"), int(s.get_int("numerics.sensor_width")),
-                                       m_gas.gamma);
+                                       s.get_real("numerics.limiter_coupling"), m_gas.gamma);
         initialise();
         m_totals0 = totals(m_grid, m_u.view());
     }
@@ -702,6 +702,10 @@ DriverInfo gas_driver() {
             "hybrid: the limited kernel where the sensor flags (lambda2_tvd: TVD-maximal limiter; lambda2_limited: SCALES')",
             std::string("lambda2_limited"));
     k.choices = {"lambda2_limited", "lambda2_tvd"};
+    s.add(k);
+    k = scene_key("numerics.limiter_coupling", KeyType::real,
+            "limited Λ2: κ in L_c − κ(L_c − min over the components' limiters) (0: each its own; 1: shared)", 0.0);
+    k.min = 0, k.max = 1;
     s.add(k);
     k = scene_key("numerics.sensor", KeyType::string, "hybrid: shock/contact sensor (gas_transport.hpp)", std::string("jameson"));
     k.choices = {"ratio", "jameson"};

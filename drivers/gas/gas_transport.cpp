@@ -58,10 +58,10 @@ Grid<D> extended(const Grid<D>& g, int axis, int pad) {
 
 template <int D>
 Transport<D>::Transport(const Grid<D>& g, const Boundaries<D>& b, RemeshKernel k, std::string_view limited, Sensor sensor,
-                        double threshold, double velocity_threshold, int width, double gamma)
+                        double threshold, double velocity_threshold, int width, double limiter_coupling, double gamma)
     : m_grid(g), m_bounds(b), m_rules(component_rules(b)), m_kernel(k), m_limited(limited), m_sensor(sensor),
       m_threshold(threshold),
-      m_velocity_threshold(velocity_threshold), m_width(width), m_gamma(real(gamma)) {
+      m_velocity_threshold(velocity_threshold), m_width(width), m_limiter_coupling(limiter_coupling), m_gamma(real(gamma)) {
     require(limited == "lambda2_tvd" || limited == "lambda2_limited", "gas::Transport", "limited kernel '", limited,
             "'; allowed: lambda2_tvd, lambda2_limited");
     m_disp.reset(g, 1, 0);
@@ -201,6 +201,7 @@ void Transport<D>::run(std::string_view stencil, MeshField<D>& q, int axis, cons
     a.axis = axis;
     a.disp = disp;
     for (int c = 0; c < ncomp<D>; ++c) a.rules[c] = {Ghost::periodic, Ghost::periodic};
+    a.limiter_coupling = stencil == m_limited ? m_limiter_coupling : 0.0;
     kernels::remesh_sweep(stencil, a);
 }
 

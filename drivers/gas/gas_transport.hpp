@@ -13,8 +13,13 @@
 // totals are exactly conserved in a closed box and particles enter / leave through outflow sides.
 // Junk from the periodic wrap lands in the images only (G ≥ reach + 2 + max|δ|).
 //
-// Positivity: the limited kernel limits ρ, ρu and E each with its own limiter, so near vacuum it can
-// return E < |ρu|²/2ρ. A flagged segment whose limited result has ρ ≤ 0 or p ≤ 0 anywhere is
+// Limiters: the limited kernel limits ρ, ρu and E each with its own limiter, pulled towards the
+// smallest of the three by numerics.limiter_coupling = κ (kernels::SweepArgs::limiter_coupling).
+// Own limiters change u = ρu/ρ and p where only ρ jumps: on Sod at 100 cells the contact's start-up
+// leaves ripples on both plateaus (total variation +2.9 %); shared ones (κ = 1) keep u and p across
+// a contact but clip ρ wherever ρu or E has an extremum (the rarefaction: L1 1.32× the TVD
+// solver's). κ = ½ is in between (docs/gas.md).
+// Positivity: with own limiters near vacuum the limited kernel can return E < |ρu|²/2ρ. A flagged segment whose limited result has ρ ≤ 0 or p ≤ 0 anywhere is
 // remeshed with M3 instead (quadratic B-spline: positive weights shared by every component, so ρ > 0
 // and, by Jensen's inequality on |m|²/ρ, E − |m|²/2ρ > 0 are kept); the count is reported.
 // Kernels: "mp4" (M'4, the tuned sweep), a limited Λ2 (scalar line routine: "lambda2_tvd", the
@@ -54,7 +59,7 @@ class Transport {
     Transport() = default;
     /// `limited`: the limited kernel of "limited" and "hybrid" ("lambda2_tvd" or "lambda2_limited").
     Transport(const Grid<D>& g, const Boundaries<D>& b, RemeshKernel k, std::string_view limited, Sensor sensor,
-              double threshold, double velocity_threshold, int width, double gamma);
+              double threshold, double velocity_threshold, int width, double limiter_coupling, double gamma);
 
     /// Flags the nodes to remesh with the limited kernel (hybrid only); u and w with 1+ ghosts.
     void update_sensor(const MeshView<D>& u, const MeshView<D>& w);
@@ -95,6 +100,7 @@ class Transport {
     Sensor m_sensor = Sensor::ratio;
     double m_threshold = 0.02, m_velocity_threshold = 0;
     int m_width = 2;
+    double m_limiter_coupling = 0; ///< kernels::SweepArgs::limiter_coupling of the limited kernel
     real m_gamma = real(1.4);
     int m_pad = 8;
     double m_flagged = 0, m_last_dmax = 0;

@@ -64,16 +64,15 @@ TEST(GasSod, L1ErrorsConvergeForPicAndTvd) {
         // TVD (MUSCL–HLLC, van Leer): the total variation within 1.1 % of the exact one (measured
         // 1.02 % at N = 100, 0.33 % at N = 800)
         EXPECT_LE(t.tv, 1.011 * tv_exact) << n;
-        // PIC (sod.toml: TVD-limited Λ2 remeshing, acoustic pressure fluxes): the issue asks for 1 %;
-        // measured 2.92, 0.93, 0.46, 0.18 % at N = 100…800 (docs/gas.md). At N = 100 the plateaus
-        // either side of the contact carry entropy ripples from the rarefaction (the TVD solver is at
-        // 1.02 % there too): bound 3 % at N = 100, 1 % from N = 200 on.
-        EXPECT_LE(p.tv, (n == 100 ? 1.03 : 1.01) * tv_exact) << n;
-        // PIC against TVD at the same resolution: the issue asks for ≤ 1.2×; measured 0.989, 0.968,
-        // 0.986, 1.004 at N = 100…800 (docs/gas.md), bound 1.05×
-        EXPECT_LE(p.l1, 1.05 * t.l1) << n;
+        // PIC (sod.toml: TVD-limited Λ2 remeshing with limiter coupling ½, acoustic pressure fluxes):
+        // the issue asks for 1 %; measured 0.55, 0.25, 0.12, 0.04 % at N = 100…800 (docs/gas.md;
+        // with each component's own limiter it was 2.92 % at N = 100: the contact's start-up ripples)
+        EXPECT_LE(p.tv, 1.01 * tv_exact) << n;
+        // PIC against TVD at the same resolution: the issue asks for ≤ 1.2×; measured 1.12, 1.15,
+        // 1.15, 1.12 at N = 100…800 (docs/gas.md; the price of the coupled limiters, 0.97–1.00× without)
+        EXPECT_LE(p.l1, 1.2 * t.l1) << n;
     }
-    // first order at the discontinuities: the issue's bound is 0.8 (measured 0.84 PIC, 0.86 TVD)
+    // first order at the discontinuities: the issue's bound is 0.8 (measured 0.85 PIC, 0.86 TVD)
     EXPECT_GE(order(cells, pic), 0.8);
     EXPECT_GE(order(cells, tvd), 0.8);
 }

@@ -53,7 +53,8 @@ fields = ["density", "velocity"]
     const std::vector<Variant> variants = {
         {"pic", {"numerics.method=pic"}},
         {"pic-acoustic", {"numerics.method=pic", "numerics.pressure=acoustic"}},
-        {"pic-sod", {"numerics.method=pic", "numerics.pressure=acoustic", "numerics.stencil=lambda2_tvd"}},
+        {"pic-sod", {"numerics.method=pic", "numerics.pressure=acoustic", "numerics.stencil=lambda2_tvd",
+                     "numerics.limiter_coupling=0.5"}},
         {"tvd", {"numerics.method=tvd"}}};
     for (const auto& [method, sets] : variants) {
         SCOPED_TRACE(method);

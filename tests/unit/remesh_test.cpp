@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <numbers>
 #include <random>
 
 using namespace pmf;
@@ -236,6 +238,68 @@ TEST(RemeshSplit, SweepConservesMassAndMomentsPeriodic) {
         if (std::string_view(name) != "lambda2_tvd")
             EXPECT_NEAR(n1, m1 + 2.35 * m0, 1e-6 * m1) << name; // the blob is far from the wrap
     }
+}
+
+TEST(RemeshSplit, CoupledLimitersShareWeightsAndKeepEachComponentTVD) {
+    // SweepArgs::limiter_coupling κ on three components of a periodic line: q0 with two jumps, q1 a
+    // smooth bump (an extremum: its limiter differs from q0's), q2 = 2 q0 − ½ q1.
+    const int n = 64;
+    const auto g = Grid<1>::make({n}, {0}, {double(n)}, {true});
+    auto total_variation = [&](const MeshView<1>& v, int c) {
+        double tv = 0;
+        for (int i = 0; i < n; ++i) tv += std::abs(double(v.at(c, {(i + 1) % n}) - v.at(c, {i})));
+        return tv;
+    };
+    for (auto name : {"lambda2_tvd", "lambda2_limited"})
+        for (double kappa : {0.0, 0.5, 1.0})
+            for (bool uniform : {false, true}) {
+                SCOPED_TRACE(std::string(name) + " κ = " + std::to_string(kappa) + (uniform ? " uniform δ" : " variable δ"));
+                MeshField<1> q(g, 3, 0), disp(g, 1, 0);
+                auto qv = q.view();
+                for (int i = 0; i < n; ++i) {
+                    qv.at(0, {i}) = real(i >= 20 && i < 40 ? 1.0 : 0.125);
+                    qv.at(1, {i}) = real(std::exp(-0.01 * (i - 28) * (i - 28)));
+                    qv.at(2, {i}) = 2 * qv.at(0, {i}) - real(0.5) * qv.at(1, {i});
+                    disp.view().at(0, {i}) = real(uniform ? 0.3 : 0.3 + 0.25 * std::sin(2 * std::numbers::pi * i / n));
+                }
+                std::array<double, 3> tv0{}, m0{};
+                for (int c = 0; c < 3; ++c) {
+                    tv0[c] = total_variation(qv, c);
+                    for (int i = 0; i < n; ++i) m0[c] += qv.at(c, {i});
+                }
+                SweepArgs<1> a;
+                a.q = qv;
+                a.ncomp = 3;
+                a.disp = disp.view();
+                a.limiter_coupling = kappa;
+                for (int c = 0; c < 3; ++c) a.rules[c] = {Ghost::periodic, Ghost::periodic};
+                for (int step = 0; step < 20; ++step) remesh_sweep(name, a);
+                double dev = 0;
+                for (int i = 0; i < n; ++i)
+                    dev = std::max(dev, std::abs(double(qv.at(2, {i}) - (2 * qv.at(0, {i}) - real(0.5) * qv.at(1, {i})))));
+                // κ = 1: one set of weights for all three, so the sweep is linear across them (round-off)
+                if (kappa == 1) EXPECT_LE(dev, 1e-13);
+                // κ < 1: q2's limiter is not q0's or q1's, the combination drifts (the check can fail)
+                else EXPECT_GE(dev, 1e-5);
+                for (int c = 0; c < 3; ++c) {
+                    double m = 0;
+                    for (int i = 0; i < n; ++i) m += qv.at(c, {i});
+                    EXPECT_NEAR(m, m0[c], 1e-13 * std::abs(m0[c])) << c; // every κ conserves each component
+                    // the TVD limiter with a uniform offset (its proof's setting): every κ keeps each
+                    // component TVD (any L between 0 and a component's own bound does)
+                    if (uniform && std::string_view(name) == "lambda2_tvd")
+                        EXPECT_LE(total_variation(qv, c), tv0[c] * (1 + 1e-12)) << c;
+                }
+            }
+    MeshField<1> q(g, 1, 0), disp(g, 1, 0);
+    SweepArgs<1> a;
+    a.q = q.view();
+    a.disp = disp.view();
+    a.rules[0] = {Ghost::periodic, Ghost::periodic};
+    a.limiter_coupling = 1.5;
+    EXPECT_THROW(remesh_sweep("lambda2_tvd", a), Error); // κ outside [0, 1]
+    a.limiter_coupling = 0.5;
+    EXPECT_THROW(remesh_sweep("mp4", a), Error); // M'4 has no limiter to couple
 }
 
 TEST(RemeshSplit, BadInputIsNamed) {
