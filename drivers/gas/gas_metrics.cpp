@@ -26,9 +26,12 @@ bool fit(const std::vector<double>& y, const std::vector<double>& x, double& a, 
 
 } // namespace
 
-WallInteraction shock_boundary_layer_metrics(const Grid<2>& g, const MeshView<2>& w, double jump) {
+WallInteraction shock_boundary_layer_metrics(const Grid<2>& g, const MeshView<2>& w, const WallMetricsOptions& opt) {
     const int nx = g.n[0], ny = g.n[1];
     const double hx = g.h[0], hy = g.h[1], H = g.length(1), L = g.length(0);
+    const double jump = opt.jump;
+    // the first row above the wall band
+    const int jband = std::clamp(int(std::ceil(opt.wall_band * L / hy)), 1, ny - 1);
     const double nan = std::numeric_limits<double>::quiet_NaN();
     WallInteraction r;
     r.vortex_centre = r.triple_point = {nan, nan};
@@ -63,8 +66,9 @@ WallInteraction shock_boundary_layer_metrics(const Grid<2>& g, const MeshView<2>
 
     // the lambda's forward leg and the triple point
     std::vector<double> yl, xl;
-    for (int j = 3; j < ny / 2; ++j)
-        if (std::isfinite(front[j]) && a1 + b1 * g.x(1, j) - front[j] > 3 * hx) yl.push_back(g.x(1, j)), xl.push_back(front[j]);
+    for (int j = jband; j < ny / 2; ++j)
+        if (std::isfinite(front[j]) && a1 + b1 * g.x(1, j) - front[j] > opt.leg_offset * L)
+            yl.push_back(g.x(1, j)), xl.push_back(front[j]);
     double a2, b2;
     if (yl.size() >= 4 && fit(yl, xl, a2, b2) && std::abs(b1 - b2) > 1e-12) {
         const double y = (a2 - a1) / (b1 - b2);
@@ -77,7 +81,7 @@ WallInteraction shock_boundary_layer_metrics(const Grid<2>& g, const MeshView<2>
     auto o = om.view();
     const int i0 = std::clamp(int(std::ceil((xs - g.lo[0]) / hx)), 1, nx - 1);
     const int i1 = std::clamp(int(std::floor(0.95 * L / hx)), i0, nx - 1);
-    const int j0 = 3, j1 = std::clamp(int(std::floor(0.5 * H / hy)), j0, ny - 1);
+    const int j0 = jband, j1 = std::clamp(int(std::floor(0.5 * H / hy)), j0, ny - 1);
     int ic = -1, jc = -1;
     double wmin = 0;
     for (int j = j0; j <= j1; ++j)

@@ -1,6 +1,7 @@
 // drivers/gas at unit level: scene validation, the HLLC flux, exact conservation (periodic box to
 // round-off; closed box: mass and energy with the trapezoid weights of vertex-centred walls), the
 // wall parities, and the driver's exact-Riemann metric against this suite's own solver.
+#include "drivers/gas/gas_metrics.hpp"
 #include "drivers/gas/gas_rhs.hpp"
 #include "drivers/gas/riemann_exact.hpp"
 #include "gas_support.hpp"
@@ -213,6 +214,50 @@ TEST(GasConservation, ClosedBoxConservesMassAndEnergyAndKeepsWallParities) {
             for (int i : {0, nx - 1}) worst = std::max({worst, std::abs(mx[j * nx + i]), std::abs(my[j * nx + i])});
         for (int i = 0; i < nx; ++i) worst = std::max({worst, std::abs(mx[i]), std::abs(my[i]), std::abs(my[(ny - 1) * nx + i])});
         EXPECT_EQ(worst, 0.0); // exactly: the odd components are zero on their walls
+    }
+}
+
+TEST(GasMetrics, ShockBoundaryLayerMetricsDoNotDependOnTheMesh) {
+    // A synthetic Daru–Tenaud wall region on (0, 1) × (0, 0.5) at the study's three meshes:
+    //  - pressure 1 → 2 across a front 1.5 cells wide (as captured): x_f = 0.59 above y = 0.19, bending
+    //    left by up to 0.006 down to y = 0.14 (the rear of the lambda), then the forward leg
+    //    x_f = 0.584 − 0.93 (0.14 − y), bent right into the boundary layer below y ≈ 0.015;
+    //    its lines meet at x = 0.59, y = 0.14 + 0.006/0.93;
+    //  - a clockwise vortex ψ = B exp(−r²/σ²) at (0.8, 0.075), σ = 0.035: ω = −100 (1 − r²/σ²) e^(−r²/σ²),
+    //    negative inside r = σ, so its top is at y = 0.11;
+    //  - the wall's shear layer u = 1.2 (1 − e^(−y/0.004)): ω = −300 e^(−y/0.004), stronger than the
+    //    vortex three 1000×500 cells above the wall (the extraction's former band).
+    const double xc = 0.8, yc = 0.075, sg = 0.035, B = -25 * sg * sg;
+    const double y_triple = 0.14 + 0.006 / 0.93;
+    for (int nx : {250, 500, 1000}) {
+        SCOPED_TRACE(nx);
+        const auto g = Grid<2>::make({nx, nx / 2}, {0.0, 0.0}, {1.0, 0.5}, {false, false});
+        const double h = g.h[0];
+        MeshField<2> w(g, 4, 1);
+        auto front = [](double y) {
+            if (y >= 0.19) return 0.59;
+            if (y >= 0.14) return 0.59 - 0.006 * std::pow((0.19 - y) / 0.05, 2);
+            return 0.584 - 0.93 * (0.14 - y) + 0.02 * std::exp(-y / 0.005);
+        };
+        for (int j = -1; j <= g.n[1]; ++j)
+            for (int i = -1; i <= g.n[0]; ++i) {
+                const double x = g.x(0, i), y = g.x(1, j);
+                const double e = B * std::exp(-((x - xc) * (x - xc) + (y - yc) * (y - yc)) / (sg * sg));
+                w.view().at(0, {i, j}) = real(1.2 * (1 - std::exp(-y / 0.004)) - 2 * (y - yc) / (sg * sg) * e);
+                w.view().at(1, {i, j}) = real(2 * (x - xc) / (sg * sg) * e);
+                w.view().at(2, {i, j}) = real(1.5 + 0.5 * std::tanh((x - front(y)) / (1.5 * h)));
+                w.view().at(3, {i, j}) = 1;
+            }
+        const auto m = drivers::gas::shock_boundary_layer_metrics(g, w.view());
+        // the front is found where the jump starts, a fixed number of cells ahead of x_f: both fitted
+        // lines move by it, their crossing's height does not
+        EXPECT_NEAR(m.reflected_shock_x, 0.59, 3 * h);
+        EXPECT_NEAR(m.triple_point[0], 0.59, 3 * h);
+        EXPECT_NEAR(m.triple_point[1], y_triple, 2e-3);
+        // the vortex: centre at a node next to (0.8, 0.075), top where ω = 0 (linear in between: O(h²))
+        EXPECT_NEAR(m.vortex_centre[0], xc, h);
+        EXPECT_NEAR(m.vortex_centre[1], yc, h);
+        EXPECT_NEAR(m.vortex_height, yc + sg, 1e-3);
     }
 }
 
