@@ -453,6 +453,7 @@ struct BiotSavart<D>::Impl {
     std::array<AlignedBuffer<Complex>, 3> kernel; // unbounded: K̂_d × h^D / N
     AlignedBuffer<double> inv_k2;                 // periodic: 1/(|k|² N), 0 at k = 0
     std::array<std::vector<double>, D> hou_li_factor; // per axis, by |mode number| (project)
+    double hou_li_order = 0;                           // the order hou_li_factor was built for
     std::vector<double> row_div, row_w;               // project: per-row sums of |k·ω̂|², |ω̂|²
     std::unique_ptr<PoissonSolver<D>> poisson;    // walls
     MeshField<D> psi;
@@ -623,7 +624,7 @@ struct BiotSavart<D>::Impl {
     }
 
     /// ω̂ ← ω̂ − k (k·ω̂)/|k|², and ω̂ = 0 at the Nyquist modes (3D periodic).
-    double project(const MeshView<D>& w, SpectralFilter filter) {
+    double project(const MeshView<D>& w, SpectralFilter filter, double order) {
         if constexpr (D == 3) {
             require(mode == Mode::periodic, "BiotSavart::project", "needs a periodic mesh (all axes)");
             require(w.ncomp >= 3, "BiotSavart::project", "needs 3 vorticity components, got ", w.ncomp);
@@ -637,12 +638,17 @@ struct BiotSavart<D>::Impl {
             Spectrum<D> s(tn, L);
             const double norm = 1.0 / double(prod<D>(tn));
             const bool hou_li = filter == SpectralFilter::hou_li;
-            if (hou_li && hou_li_factor[0].empty())
-                for (int d = 0; d < D; ++d)
+            require(!hou_li || (order > 0 && std::isfinite(order)), "BiotSavart::project", "filter order ", order,
+                    " (allowed: > 0)");
+            if (hou_li && hou_li_order != order)
+                for (int d = 0; d < D; ++d) {
+                    hou_li_factor[d].clear();
+                    hou_li_order = order;
                     for (int m = 0; m <= tn[d] / 2; ++m) {
                         const double k = m * s.dk[d]; // as Spectrum forms k
-                        hou_li_factor[d].push_back(std::exp(-36 * std::pow(std::abs(k) / (s.dk[d] * (tn[d] / 2)), 36)));
+                        hou_li_factor[d].push_back(std::exp(-36 * std::pow(std::abs(k) / (s.dk[d] * (tn[d] / 2)), order)));
                     }
+                }
             // Σ|k·ω̂|² and Σ|ω̂|² over the full spectrum (the r2c half counts the modes 0 < k_x < n/2
             // twice), per row of the half spectrum: summed in a fixed order afterwards.
             const std::size_t rows = wk[0].size() / std::size_t(s.c[0]);
@@ -700,8 +706,8 @@ void BiotSavart<D>::velocity(const MeshView<D>& w, const MeshView<D>& u, const M
     m->gradient(grad);
 }
 template <int D>
-double BiotSavart<D>::project(const MeshView<D>& w, SpectralFilter filter) {
-    return m->project(w, filter);
+double BiotSavart<D>::project(const MeshView<D>& w, SpectralFilter filter, double order) {
+    return m->project(w, filter, order);
 }
 
 template class PoissonSolver<1>;

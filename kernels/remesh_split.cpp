@@ -114,9 +114,10 @@ struct ExtendedLine {
 /// Limiters of the limited Λ2 on one line (KERNELS.md §3): interface i−½ gets, from particle i−1's
 /// fractional position afl = t − nint(t) and the slopes ΔS_k = S_{k+1} − S_k, the limiter
 /// L(ΔS_{i−1}, ΔS_up, afl) with ΔS_up = ΔS_{i−2} if afl ≥ 0 else ΔS_i (SCALES' van Leer limiter, or
-/// the TVD one: stencil.hpp). lmin[i] ← min(lmin[i], L) where the line has a slope (ΔS_{i−1} ≠ 0).
+/// the TVD one: stencil.hpp). If `lmin`: lmin[i] ← min(lmin[i], L) where the line has a slope
+/// (ΔS_{i−1} ≠ 0).
 template <double (*Limiter)(double, double, double)>
-void line_limiters(const ExtendedLine& e, std::vector<double>& lim, std::vector<double>& lmin) {
+void line_limiters(const ExtendedLine& e, std::vector<double>& lim, std::vector<double>* lmin) {
     lim.resize(std::size_t(e.n + 1));
     for (int i = 0; i <= e.n; ++i) {
         const int p = i - 1;
@@ -125,7 +126,7 @@ void line_limiters(const ExtendedLine& e, std::vector<double>& lim, std::vector<
         const double ds = e.S(p + 1) - e.S(p);
         const double up = afl >= 0 ? e.S(p) - e.S(p - 1) : e.S(p + 2) - e.S(p + 1);
         lim[std::size_t(i)] = Limiter(ds, up, afl);
-        if (ds != 0) lmin[std::size_t(i)] = std::min(lmin[std::size_t(i)], lim[std::size_t(i)]);
+        if (lmin && ds != 0) (*lmin)[std::size_t(i)] = std::min((*lmin)[std::size_t(i)], lim[std::size_t(i)]);
     }
 }
 
@@ -169,11 +170,12 @@ void limited_sweep(const SweepArgs<D>& a, int G) {
             auto line = [&](int c) { return a.q.comp(c) + a.q.offset(first); };
             auto prepare = [&](int c, std::size_t k) {
                 e[k].build(line(c), a.q.stride[ax], disp, a.disp.stride[ax], n, a.rules[c][0], a.rules[c][1]);
-                line_limiters<Limiter>(e[k], lim[k], lmin);
+                line_limiters<Limiter>(e[k], lim[k], kappa > 0 ? &lmin : nullptr);
             };
-            lmin.assign(std::size_t(n + 1), std::numeric_limits<double>::infinity());
-            if (kappa > 0)
+            if (kappa > 0) {
+                lmin.assign(std::size_t(n + 1), std::numeric_limits<double>::infinity());
                 for (int c = 0; c < a.ncomp; ++c) prepare(c, std::size_t(c));
+            }
             for (int c = 0; c < a.ncomp; ++c) {
                 const std::size_t k = kappa > 0 ? std::size_t(c) : 0;
                 if (kappa == 0) prepare(c, 0);

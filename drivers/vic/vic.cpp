@@ -33,7 +33,8 @@
 // stages as the positions, dω_p/dt = [(ω·∇)u + νΔω](x_p) evaluated on the mesh image of the stage
 // particles and interpolated (van Rees et al. 2011's form; not circulation-conserving in 2D).
 // V3 uses the split form with the transpose stretching, the projection every step and the Hou–Li
-// filter; docs/vic.md has the measurements behind that choice (the classical form, or no filter,
+// filter at order 20 (numerics.filter_order; Hou & Li's 36 leaves the peak of −dE/dt 11 % high at
+// 128³); docs/vic.md has the measurements behind that choice (the classical form, or no filter,
 // gains energy and diverges at 64³–128³).
 //
 // numerics.remesh = "split": transport by Strang-split 1D advection–remeshing sweeps (x y z with
@@ -126,6 +127,7 @@ class Vic final : public Simulation {
         m_order = int(s.get_int("numerics.operator_order"));
         m_reproject = int(s.get_int("numerics.reproject_every"));
         m_filter = parse_spectral_filter(s.get_string("numerics.filter"));
+        m_filter_order = s.get_real("numerics.filter_order");
         m_spectral_gradient = s.get_string("numerics.velocity_gradient") == "spectral";
         if (s.get_real("numerics.threshold") > 0) m_threshold = real(s.get_real("numerics.threshold"));
         m_form = parse_stretching_form(s.get_string("numerics.stretching_form"));
@@ -644,7 +646,7 @@ class Vic final : public Simulation {
     /// by stretching (V3 at 64³ diverged at t ≈ 5.5 that way, at t ≈ 7.4 with this projection).
     void reproject() {
         to_mesh(m_p);
-        m_div_removed = m_bs->project(m_w.view(), m_filter);
+        m_div_removed = m_bs->project(m_w.view(), m_filter, m_filter_order);
         regrid();
     }
 
@@ -919,6 +921,7 @@ class Vic final : public Simulation {
     std::unique_ptr<BiotSavart<D>> m_bs;
     std::unique_ptr<PoissonSolver<D>> m_psi_solver;
     SpectralFilter m_filter = SpectralFilter::none;
+    double m_filter_order = 36;
     double m_div_removed = 0; ///< rms(∇·ω)/rms|ω| (spectral) of ω before the last projection
     bool m_unsplit = false; ///< sources integrated on the particles with the transport stages
     bool m_spectral_gradient = false; ///< ∇u from the spectrum of u (periodic) instead of differences
@@ -965,6 +968,10 @@ DriverInfo vic_driver() {
     s.add(k);
     k = scene_key("numerics.filter", KeyType::string, "3D periodic: spectral filter applied with each reprojection", std::string("none"));
     k.choices = {"none", "hou_li"};
+    s.add(k);
+    k = scene_key("numerics.filter_order", KeyType::real,
+                  "hou_li: the exponent m of exp(−36 (|k|/k_N)^m) per axis (Hou & Li: 36; lower starts earlier)", 36.0);
+    k.min = 2, k.max = 100;
     s.add(k);
     k = scene_key("numerics.coupling", KeyType::string,
                   "sources after the transport on the mesh (split, alternating order) or in its stages on the particles (unsplit)",

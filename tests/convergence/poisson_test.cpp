@@ -217,6 +217,20 @@ TEST(BiotSavart, ProjectionKeepsTheSolenoidalPartAndRemovesTheGradient) {
         for (int k = 0; k < 3; ++k) err = std::max(err, double(std::abs(w.view().at(k, i) - ws.view().at(k, i))));
     });
     EXPECT_LE(err, 1e-13);
+    // A lower order damps a high mode by exactly its factor: ω_z = cos(m x) with m = 9 of 12 (solenoidal,
+    // one axis) is multiplied by exp(−36 (9/12)^16) = 0.697 at order 16 (and by 1 − 1.1e-3 at order 36).
+    for (double order : {16.0, 36.0}) {
+        MeshField<3> h(g, 3, 0);
+        for_each_node<3>(g.n, [&](const Index<3>& i) { h.view().at(2, i) = real(std::cos(9 * g.x(0, i[0]))); });
+        bs.project(h.view(), SpectralFilter::hou_li, order);
+        const double f = std::exp(-36 * std::pow(0.75, order));
+        err = 0;
+        for_each_node<3>(g.n, [&](const Index<3>& i) {
+            err = std::max(err, double(std::abs(h.view().at(2, i) - f * std::cos(9 * g.x(0, i[0])))));
+        });
+        EXPECT_LE(err, 1e-13) << order;
+    }
+    EXPECT_THROW(bs.project(w.view(), SpectralFilter::hou_li, 0.0), Error);
     // A Nyquist mode (ω_z = cos(n x / 2), solenoidal, invisible to velocity()) is removed.
     for_each_node<3>(g.n, [&](const Index<3>& i) { w.view().at(2, i) += real(std::cos(0.5 * n * g.x(0, i[0]))); });
     bs.project(w.view());

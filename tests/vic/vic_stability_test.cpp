@@ -59,9 +59,10 @@ TEST(VicStability, Re1600At64CubedNeverGainsEnergy) {
     // V3 (Re = 1600) at 64³ to t = 10, through the peak of dissipation: 64³ resolves the flow only
     // to t ≈ 5 (kmax η ≈ 0.4 at the peak), the hard regime for a vortex method without a subgrid
     // model. With the V3 scene's numerics the energy must never rise above its running minimum
-    // by more than 2e-3 relative (measured 1.0e-3: the first steps' splitting alternation) and must
+    // by more than 2e-3 relative (measured 9.6e-4: the first steps' splitting alternation) and must
     // stay within 10 % of the 512³ spectral DNS (../shared/reference/tgv_re1600_spectral512.dat;
-    // measured ≤ 8.2 %: under-resolution dissipates). Without the spectral projection and the
+    // measured ≤ 7.1 % with the scene's order-20 filter, 8.2 % with order 36: under-resolution
+    // dissipates). Without the spectral projection and the
     // filter this run diverged at t ≈ 5.5; at 48³ it still gains 12 % near t = 9 (docs/vic.md).
     const auto r = run_scene("drivers/scenes/taylor_green_3d.toml",
                              {"mesh.cells=[64,64,64]", "time.end=10", "reference.until=10", "output.pictures=[]",
@@ -79,5 +80,5 @@ TEST(VicStability, Re1600At64CubedNeverGainsEnergy) {
     EXPECT_NEAR(t.back(), 10.0, 1e-9);
     EXPECT_LE(rise, 2e-3);
     EXPECT_LE(r.metric("energy_max_rel_error_t8"), 0.10);
-    EXPECT_LE(wmax, 25 * w[0]); // measured 31.2 / 2.0
+    EXPECT_LE(wmax, 25 * w[0]); // measured 22.2 / 2.0
 }
