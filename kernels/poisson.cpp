@@ -640,15 +640,16 @@ struct BiotSavart<D>::Impl {
             const bool hou_li = filter == SpectralFilter::hou_li;
             require(!hou_li || (order > 0 && std::isfinite(order)), "BiotSavart::project", "filter order ", order,
                     " (allowed: > 0)");
-            if (hou_li && hou_li_order != order)
+            if (hou_li && hou_li_order != order) {
+                hou_li_order = order;
                 for (int d = 0; d < D; ++d) {
                     hou_li_factor[d].clear();
-                    hou_li_order = order;
                     for (int m = 0; m <= tn[d] / 2; ++m) {
                         const double k = m * s.dk[d]; // as Spectrum forms k
                         hou_li_factor[d].push_back(std::exp(-36 * std::pow(std::abs(k) / (s.dk[d] * (tn[d] / 2)), order)));
                     }
                 }
+            }
             // Σ|k·ω̂|² and Σ|ω̂|² over the full spectrum (the r2c half counts the modes 0 < k_x < n/2
             // twice), per row of the half spectrum: summed in a fixed order afterwards.
             const std::size_t rows = wk[0].size() / std::size_t(s.c[0]);

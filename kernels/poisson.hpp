@@ -99,7 +99,7 @@ class BiotSavart {
     /// would be stretched without ever acting back on the flow. With `filter` = hou_li the modes are
     /// also multiplied by Π_d exp(−36 (|m_d|/(n_d/2))^order) (m_d the mode number; Hou & Li 2007,
     /// J. Comput. Phys. 226, take order 36: 1 − 1e-10 up to ≈ 0.48 of the Nyquist number, 2.3e-16
-    /// at it; a lower order starts earlier and is gentler, e.g. 16: 1 − 1e-4 at 0.5, 0.56 at 0.8).
+    /// at it; a lower order starts earlier and is gentler, e.g. 16: 1 − 5.5e-4 at 0.5, 0.36 at 0.8).
     /// Returns rms(∇·ω)/rms|ω| of the field it was given (spectral; units 1/length).
     double project(const MeshView<D>& omega, SpectralFilter filter = SpectralFilter::none, double order = 36);
 

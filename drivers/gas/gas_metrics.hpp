@@ -21,7 +21,7 @@
 // Both bands are lengths, not cell counts (defaults 0.02 L and 0.012 L; 5 and 3 cells at 250×125):
 // with three cells, as before, the 1000×500 runs took the wall's own shear layer, 3 mm thick, for the
 // vortex core and curved rows of the upper shock for the leg
-// (MetricsTest.ShockBoundaryLayerMetricsDoNotDependOnTheMesh checks the extraction on a synthetic
+// (GasMetrics.ShockBoundaryLayerMetricsDoNotDependOnTheMesh checks the extraction on a synthetic
 // field on the three meshes).
 #pragma once
 #include "engine/mesh.hpp"
@@ -44,6 +44,6 @@ struct WallMetricsOptions {
 };
 
 /// w: primitives (u, v, p, θ) with filled ghosts (the vorticity takes centred differences).
-WallInteraction shock_boundary_layer_metrics(const Grid<2>& g, const MeshView<2>& w, const WallMetricsOptions& o = {});
+WallInteraction shock_boundary_layer_metrics(const Grid<2>& g, const MeshView<2>& w, const WallMetricsOptions& opt = {});
 
 } // namespace pmf::drivers::gas

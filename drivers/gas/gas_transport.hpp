@@ -19,8 +19,8 @@
 // leaves ripples on both plateaus (total variation +2.9 %); shared ones (κ = 1) keep u and p across
 // a contact but clip ρ wherever ρu or E has an extremum (the rarefaction: L1 1.32× the TVD
 // solver's). κ = ½ is in between (docs/gas.md).
-// Positivity: with own limiters near vacuum the limited kernel can return E < |ρu|²/2ρ. A flagged segment whose limited result has ρ ≤ 0 or p ≤ 0 anywhere is
-// remeshed with M3 instead (quadratic B-spline: positive weights shared by every component, so ρ > 0
+// Positivity: with own limiters near vacuum the limited kernel can return E < |ρu|²/2ρ. A flagged
+// segment whose limited result has ρ ≤ 0 or p ≤ 0 anywhere is remeshed with M3 instead (quadratic B-spline: positive weights shared by every component, so ρ > 0
 // and, by Jensen's inequality on |m|²/ρ, E − |m|²/2ρ > 0 are kept); the count is reported.
 // Kernels: "mp4" (M'4, the tuned sweep), a limited Λ2 (scalar line routine: "lambda2_tvd", the
 // TVD-maximal limiter of kernels/stencil.hpp, or "lambda2_limited", SCALES' van Leer limiter of

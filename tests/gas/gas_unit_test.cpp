@@ -173,16 +173,19 @@ TEST(GasFlux, HllcIsConsistentAndMirrorSymmetric) {
 TEST(GasConservation, PeriodicBoxConservesMassMomentumEnergyToRoundOff) {
     // every PIC remeshing variant and the TVD reference, with viscosity and heat conduction
     // (lambda2_tvd with its limiters coupled across ρ, ρu, E as in sod.toml, and fully shared)
+    struct Remeshing {
+        std::string stencil, coupling;
+    };
+    const std::vector<Remeshing> remeshings = {
+        {"hybrid", "0"}, {"mp4", "0"}, {"lambda2_limited", "0"}, {"lambda2_tvd", "0.5"}, {"lambda2_tvd", "1"}};
     for (const char* method : {"pic", "tvd"})
-        for (const char* stencil : {"hybrid", "mp4", "lambda2_limited", "lambda2_tvd@0.5", "lambda2_tvd@1"}) {
-            if (std::string(method) == "tvd" && std::string(stencil) != "hybrid") continue;
-            SCOPED_TRACE(std::string(method) + " " + stencil);
-            const std::string st(stencil), name = st.substr(0, st.find('@'));
-            const std::string coupling = st.find('@') == std::string::npos ? "0" : st.substr(st.find('@') + 1);
+        for (const auto& [stencil, coupling] : remeshings) {
+            if (std::string(method) == "tvd" && (stencil != "hybrid")) continue;
+            SCOPED_TRACE(std::string(method) + " " + stencil + " κ = " + coupling);
             // a strong flow (Mach ≈ 0.9 peaks), so that the sensor flags and the limited kernel runs
-            GasRun r(tg2d, {std::string("numerics.method=") + method, "numerics.stencil=" + name,
+            GasRun r(tg2d, {std::string("numerics.method=") + method, "numerics.stencil=" + stencil,
                          "numerics.limiter_coupling=" + coupling,
-                         std::string("numerics.pressure=") + (name == "lambda2_tvd" ? "acoustic" : "centred"),
+                         std::string("numerics.pressure=") + (stencil == "lambda2_tvd" ? "acoustic" : "centred"),
                          "numerics.sensor_threshold=0.002"});
             const auto t0 = totals(r.sim());
             r.advance(60);
