@@ -8,8 +8,10 @@
 //
 // Tuned implementation (particle_mesh_impl.hpp): SIMD over W consecutive particles; when they sit in
 // consecutive x-cells of one row — the lattice that remeshing leaves (DESIGN.md §2.6) — a row's
-// contributions are formed in registers and written with unaligned vector loads/stores; otherwise a
-// scalar path. P2M runs tiles (slabs) in two colours, without atomics or per-thread grid copies, so
+// contributions are formed in registers and written with unaligned vector loads/stores. Where the
+// lanes' cells depart from a lattice by up to 2 cells per axis (the displacement varies inside the
+// batch), they share one footprint s + spread nodes wide per axis with each lane's weights at its
+// own offset; beyond that, a scalar path. P2M runs tiles (slabs) in two colours, without atomics or per-thread grid copies, so
 // the result is bitwise identical for any thread count. Reference: kernels/reference/particle_mesh.hpp.
 #pragma once
 #include "engine/isa.hpp"

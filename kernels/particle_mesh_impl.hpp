@@ -141,46 +141,92 @@ struct BatchLocation {
         return lattice();
     }
 
-    /// Lanes that are a lattice up to a one-cell offset per axis (where the displacement changes
-    /// sign inside the batch): splits them into groups of equal offset, each a lattice batch with a
-    /// 0/1 lane mask and its own first node. Returns the number of groups, 0 if some offset exceeds
-    /// one cell (then the caller goes particle by particle).
-    struct Group {
-        std::ptrdiff_t first_node;
-        Batch<A> mask;
+    /// The lanes' cells as a lattice plus a small offset per axis: e_d = cell_d − (d = 0 ? lane : 0)
+    /// − min over the lanes, in [0, span_d]. Where the displacement varies inside the batch (it
+    /// changes sign, or the Eulerian CFL is several cells, as in a VIC step at Lagrangian CFL ¼)
+    /// the lanes are no lattice but their footprints still overlap: they then share one footprint
+    /// of s + span_d nodes per axis (spread_weights), instead of going particle by particle.
+    struct Spread {
+        std::ptrdiff_t first_node; ///< node (min_d e − shift) of the shared footprint
+        std::array<int, D> span;
+        Batch<A> e[D];
     };
+    /// False if some axis spreads over more than max_span[d] cells.
     template <class V>
-    int groups(const V& v, Group* g) const {
-        // Offsets e_d = cell_d − cell_d[lane 0] (− lane along x) as vectors, each lane's group
-        // as one key Σ_d 3^d (e_d + 1); then one compare per group.
-        Batch<A> key(real(0)), scale(real(1));
-        auto ok = key == key;
-        alignas(64) real e[D][W];
+    bool spread(const V& v, const std::array<int, D>& max_span, Spread& sp) const {
+        sp.first_node = 0;
         for (int d = 0; d < D; ++d) {
-            const Batch<A> c = Batch<A>::load_aligned(cell[d]);
-            const Batch<A> ed = c - Batch<A>(cell[d][0]) - (d == 0 ? simd::iota<A>() : Batch<A>(real(0)));
-            ok = ok && (xsimd::abs(ed) <= Batch<A>(real(1)));
-            ed.store_aligned(e[d]);
-            key = xsimd::fma(ed + Batch<A>(real(1)), scale, key);
-            scale *= Batch<A>(real(3));
+            const Batch<A> ed = Batch<A>::load_aligned(cell[d]) - (d == 0 ? simd::iota<A>() : Batch<A>(real(0)));
+            alignas(64) real t[W];
+            ed.store_aligned(t);
+            real lo = t[0], hi = t[0];
+            for (int k = 1; k < W; ++k) lo = std::min(lo, t[k]), hi = std::max(hi, t[k]);
+            sp.span[d] = int(hi - lo);
+            if (sp.span[d] > max_span[d]) return false;
+            sp.e[d] = ed - Batch<A>(lo);
+            sp.first_node += std::ptrdiff_t(int(lo) - S::shift) * v.stride[d];
         }
-        if (!xsimd::all(ok)) return 0;
-        alignas(64) real k[W];
-        key.store_aligned(k);
-        const std::ptrdiff_t base = first_node(v);
-        const Batch<A> one(real(1)), zero(real(0));
-        unsigned done = 0;
-        int ng = 0;
-        for (int l0 = 0; l0 < W; ++l0) {
-            if (done >> l0 & 1u) continue;
-            std::ptrdiff_t off = base;
-            for (int d = 0; d < D; ++d) off += std::ptrdiff_t(e[d][l0]) * v.stride[d];
-            for (int l = l0; l < W; ++l) done |= unsigned(k[l] == k[l0]) << l;
-            g[ng++] = {off, xsimd::select(key == Batch<A>(k[l0]), one, zero)};
-        }
-        return ng;
+        return true;
     }
 };
+
+/// The s + span weights along one axis of a footprint shared by lanes at offsets e ∈ [0, span]:
+/// u_k = w_{k−e} (each lane's own weights at its own offset, zero elsewhere); span = 0 is the
+/// lattice, span = 1 two groups one node apart.
+template <class A, int s>
+PMF_INLINE void spread_weights(const Batch<A> (&w)[s], const Batch<A>& e, int span, Batch<A>* u) {
+    for (int k = 0; k < s + span; ++k) u[k] = Batch<A>(real(0));
+    for (int j = 0; j <= span; ++j) {
+        const auto at = e == Batch<A>(real(j));
+        for (int k = 0; k < s; ++k) u[k + j] = xsimd::select(at, w[k], u[k + j]);
+    }
+}
+
+/// Largest spread along x for stencil support s: the row of W + s + span − 1 nodes must keep the
+/// segment count of the lattice row (scatter_row's full-width tail stays where it was, and the
+/// footprint inside the slab layout of p2m_run). Along y and z, limited by cost: beyond 2 cells a
+/// batch costs more than its particles one by one.
+template <int s, class A, int span = 0>
+constexpr int max_spread_x_of() {
+    if constexpr (span < 2 && simd::row_segments_count<s + span + 1, A> == simd::row_segments_count<s, A>)
+        return max_spread_x_of<s, A, span + 1>();
+    else
+        return span;
+}
+template <int s, class A>
+inline constexpr int max_spread_x = max_spread_x_of<s, A>();
+inline constexpr int max_spread_yz = 2;
+
+template <class A, class S, int D>
+std::array<int, D> max_spreads() {
+    std::array<int, D> m;
+    m.fill(max_spread_yz);
+    m[0] = max_spread_x<S::support, A>;
+    return m;
+}
+
+/// Calls f(std::integral_constant<int, span_x>) for the batch's spread along x (≤ max_spread_x).
+template <class A, class S, int D, class F>
+PMF_INLINE void with_spread_x(const typename BatchLocation<A, S, D>::Spread& sp, F&& f) {
+    simd::static_for<max_spread_x<S::support, A> + 1>([&](auto c) PMF_LAMBDA_INLINE {
+        if (sp.span[0] == decltype(c)::value) f(c);
+    });
+}
+
+/// Calls f(row offset, row weight) for the (s + span_y)(s + span_z) rows of a spread footprint,
+/// with the blended weights uy, uz of spread_weights.
+template <int D, class A, class V, class F>
+PMF_INLINE void for_each_spread_row(int s, const std::array<int, D>& span, const Batch<A>* uy, const Batch<A>* uz,
+                                    const V& v, F&& f) {
+    if constexpr (D == 1) {
+        f(std::ptrdiff_t(0), Batch<A>(real(1)));
+    } else if constexpr (D == 2) {
+        for (int j = 0; j < s + span[1]; ++j) f(j * v.stride[1], uy[j]);
+    } else {
+        for (int k = 0; k < s + span[2]; ++k)
+            for (int j = 0; j < s + span[1]; ++j) f(j * v.stride[1] + k * v.stride[2], uy[j] * uz[k]);
+    }
+}
 
 /// Calls f(row offset, row weight) for the support^(D-1) rows of a lattice batch.
 template <class A, class S, int D, class V, class F>
@@ -257,64 +303,26 @@ PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S
     }
 }
 
-/// The weights along axis `a` of two lattice groups one node apart along it (masks m_lo, m_hi):
-/// u_k = m_lo w_a,k + m_hi w_a,k−1, k = 0..s, each lane's own weights at its own offset.
-template <class A, class S, int D, int a>
-PMF_INLINE void blended_weights(const BatchLocation<A, S, D>& l, const Batch<A>& m_lo, const Batch<A>& m_hi,
-                                Batch<A> (&u)[S::support + 1]) {
-    constexpr int s = S::support;
-    u[0] = l.w[a][0] * m_lo;
-    for (int k = 1; k < s; ++k) u[k] = xsimd::fma(l.w[a][k], m_lo, l.w[a][k - 1] * m_hi);
-    u[s] = l.w[a][s - 1] * m_hi;
-}
-
-/// If the two groups gr[0], gr[1] of a batch are one node apart along one axis (strides of the
-/// view), calls f(axis as a std::integral_constant, lower group, upper group) and returns true.
-template <int D, class G, class F>
-PMF_INLINE bool with_adjacent_axis(const G* gr, const std::array<std::ptrdiff_t, D>& stride, F&& f) {
-    const int lo = gr[0].first_node < gr[1].first_node ? 0 : 1;
-    const std::ptrdiff_t step = gr[1 - lo].first_node - gr[lo].first_node;
-    bool done = false;
-    simd::static_for<D>([&](auto ac) PMF_LAMBDA_INLINE {
-        if (!done && step == stride[decltype(ac)::value]) {
-            f(ac, gr[lo], gr[1 - lo]);
-            done = true;
-        }
-    });
-    return done;
-}
-
-/// Two lattice groups of a batch one cell apart along axis `a` (lower group first, masks m_lo and
-/// m_hi): one footprint of s + 1 nodes along a, whose weights are u_k = m_lo w_a,k + m_hi w_a,k−1
-/// (each lane's own weights at its own offset), s along the other axes. That is (s + 1) s^(D−2)
-/// rows, or s^(D−1) rows one node wider along x, where the groups one after the other take
-/// 2 s^(D−1). Where the displacement changes sign inside a batch this is the usual case.
-template <class A, class S, int D, int a>
-PMF_INLINE void deposit_adjacent(const P2MContext<D>& c, const BatchLocation<A, S, D>& l, std::size_t p,
-                                 std::ptrdiff_t base, const Batch<A>& m_lo, const Batch<A>& m_hi,
-                                 const Batch<A>* keep, int only) {
-    constexpr int s = S::support;
-    Batch<A> u[s + 1];
-    blended_weights<A, S, D, a>(l, m_lo, m_hi, u);
-    // Weights per axis: the blended ones along a, the located ones elsewhere.
-    const auto w = [&](int d, int k) PMF_LAMBDA_INLINE { return d == a ? u[k] : l.w[d][k]; };
-    constexpr int ny = D >= 2 ? (a == 1 ? s + 1 : s) : 1, nz = D == 3 ? (a == 2 ? s + 1 : s) : 1;
+/// W particles (the lanes where `keep` is 1, if given) sharing a spread footprint: rows of
+/// s + SX nodes with the blended weights, as deposit_lattice does for a lattice (SX = 0).
+template <class A, class S, int D, int SX>
+PMF_INLINE void deposit_spread(const P2MContext<D>& c, const BatchLocation<A, S, D>& l,
+                               const typename BatchLocation<A, S, D>::Spread& sp, std::size_t p, const Batch<A>* keep,
+                               int only) {
+    constexpr int s = S::support, m = max_spread_yz;
+    Batch<A> u[D][s + (SX > m ? SX : m)];
+    spread_weights<A, s>(l.w[0], sp.e[0], SX, u[0]);
+    for (int d = 1; d < D; ++d) spread_weights<A, s>(l.w[d], sp.e[d], sp.span[d], u[d]);
+    Batch<A> ux[s + SX];
+    for (int k = 0; k < s + SX; ++k) ux[k] = u[0][k];
     for (int f = only < 0 ? 0 : only; f < (only < 0 ? c.a.ncomp : only + 1); ++f) {
         Batch<A> q = Batch<A>::load_unaligned(c.a.values[f] + p);
         if (keep) q *= *keep;
-        real* const out = c.a.out.comp(f) + base;
-        for (int k = 0; k < nz; ++k)
-            for (int j = 0; j < ny; ++j) {
-                Batch<A> wr = q;
-                if constexpr (D >= 2) wr *= w(1, j);
-                if constexpr (D == 3) wr *= w(2, k);
-                const std::ptrdiff_t row = (D >= 2 ? j * c.a.out.stride[1] : 0) + (D == 3 ? k * c.a.out.stride[D - 1] : 0);
-                if constexpr (a == 0) {
-                    deposit_row<s + 1, A>(out + row, u, wr);
-                } else {
-                    deposit_row<s, A>(out + row, l.w[0], wr);
-                }
-            }
+        real* const out = c.a.out.comp(f) + sp.first_node;
+        for_each_spread_row<D, A>(s, sp.span, u[D > 1 ? 1 : 0], u[D > 2 ? 2 : 0], c.a.out,
+                                  [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
+                                      deposit_row<s + SX, A>(out + row, ux, wr * q);
+                                  });
     }
 }
 
@@ -495,32 +503,23 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
     // column sweep hands over batches one component at a time (f ≥ 0): the scalar path then
     // deposits (or defers) only at f ≤ 0.
     auto batch = [&](BatchLocation<A, S, D>& l, std::size_t p, int f, const Batch<A>* keep) PMF_LAMBDA_INLINE {
-        typename BatchLocation<A, S, D>::Group g[W];
-        int ng = 0;
         const auto each_lane = [&]() {
-            alignas(64) real k[W];
+            alignas(64) real k[W] = {};
             if (keep) keep->store_aligned(k);
             if (f <= 0)
                 for (int j = 0; j < W; ++j)
                     if (!keep || k[j] != 0) one(p + j);
         };
-        // Two groups one node apart along one axis: one footprint a node longer along it.
-        const auto adjacent = [&](const typename BatchLocation<A, S, D>::Group* gr) PMF_LAMBDA_INLINE {
-            return with_adjacent_axis<D>(gr, c.a.out.stride, [&](auto ac, const auto& lo, const auto& hi) PMF_LAMBDA_INLINE {
-                deposit_adjacent<A, S, D, decltype(ac)::value>(c, l, p, lo.first_node, lo.mask, hi.mask, keep, f);
-            });
-        };
+        typename BatchLocation<A, S, D>::Spread sp;
         const bool lattice = l.in_domain && l.lattice_after_unwrap(c.geo);
         if (!(l.in_domain && l.slow_axis_within(band_lo, band_hi))) {
             each_lane();
         } else if (lattice) {
             deposit_lattice(c, l, p, l.first_node(c.a.out), keep, f);
-        } else if ((ng = l.groups(c.a.out, g)) == 2 && adjacent(g)) {
-        } else if (ng > 0) {
-            for (int k = 0; k < ng; ++k) {
-                const Batch<A> m = keep ? g[k].mask * *keep : g[k].mask;
-                if (xsimd::any(m != Batch<A>(real(0)))) deposit_lattice(c, l, p, g[k].first_node, &m, f);
-            }
+        } else if (l.spread(c.a.out, max_spreads<A, S, D>(), sp)) {
+            with_spread_x<A, S, D>(sp, [&](auto sx) PMF_LAMBDA_INLINE {
+                deposit_spread<A, S, D, decltype(sx)::value>(c, l, sp, p, keep, f);
+            });
         } else {
             each_lane();
         }
@@ -647,44 +646,32 @@ PMF_INLINE Batch<A> gather_at(const D_args& a, bool aligned_rows, int f, std::pt
     return gather_rows<A, SX, -1>(in, wx, rows);
 }
 
-/// W lattice particles with first node `base`; out[f] = result (mask == nullptr) or += mask · result.
+/// W lattice particles with first node `base`: out[f] = the interpolated values.
 template <class A, class S, int D>
 PMF_INLINE void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, bool aligned_rows,
-                               std::ptrdiff_t base, const std::type_identity_t<Batch<A>>* mask,
-                               std::type_identity_t<Batch<A>>* out) {
+                               std::ptrdiff_t base, std::type_identity_t<Batch<A>>* out) {
     for (int f = 0; f < a.ncomp; ++f) {
         prefetch_next_row<S, D, 0>(a.in.comp(f) + base, a.in);
         const Batch<A> res = gather_at<A, S::support>(a, aligned_rows, f, base, l.w[0], [&](auto&& g) PMF_LAMBDA_INLINE {
             for_each_row(l, a.in, g);
         });
-        out[f] = mask ? xsimd::fma(*mask, res, out[f]) : res;
+        out[f] = res;
     }
 }
 
-/// Two lattice groups one node apart along axis `a` (lower group's first node `base`, masks m_lo
-/// and m_hi): one footprint s + 1 nodes long along a with the blended weights of deposit_adjacent,
-/// where the groups one after the other take two gathers.
-template <class A, class S, int D, int a>
-PMF_INLINE void gather_adjacent(const M2PArgs<D>& args, const BatchLocation<A, S, D>& l, bool aligned_rows,
-                                std::ptrdiff_t base, const Batch<A>& m_lo, const Batch<A>& m_hi,
-                                std::type_identity_t<Batch<A>>* out) {
-    constexpr int s = S::support;
-    Batch<A> u[s + 1];
-    blended_weights<A, S, D, a>(l, m_lo, m_hi, u);
-    constexpr int ny = D >= 2 ? (a == 1 ? s + 1 : s) : 1, nz = D == 3 ? (a == 2 ? s + 1 : s) : 1;
+/// W particles sharing a spread footprint (BatchLocation::spread): gather_rows over rows of s + SX
+/// nodes with the blended weights, as gather_lattice does for a lattice (SX = 0).
+template <class A, class S, int D, int SX>
+PMF_INLINE void gather_spread(const M2PArgs<D>& args, const BatchLocation<A, S, D>& l, bool aligned_rows,
+                              const typename BatchLocation<A, S, D>::Spread& sp, std::type_identity_t<Batch<A>>* out) {
+    constexpr int s = S::support, m = max_spread_yz;
+    Batch<A> u[D][s + (SX > m ? SX : m)];
+    spread_weights<A, s>(l.w[0], sp.e[0], SX, u[0]);
+    for (int d = 1; d < D; ++d) spread_weights<A, s>(l.w[d], sp.e[d], sp.span[d], u[d]);
     const auto rows = [&](auto&& g) PMF_LAMBDA_INLINE {
-        for (int k = 0; k < nz; ++k)
-            for (int j = 0; j < ny; ++j) {
-                Batch<A> wr(real(1));
-                if constexpr (D >= 2) wr = a == 1 ? u[j] : l.w[1][j];
-                if constexpr (D == 3) wr *= a == 2 ? u[k] : l.w[2][k];
-                g((D >= 2 ? j * args.in.stride[1] : 0) + (D == 3 ? k * args.in.stride[D - 1] : 0), wr);
-            }
+        for_each_spread_row<D, A>(s, sp.span, u[D > 1 ? 1 : 0], u[D > 2 ? 2 : 0], args.in, g);
     };
-    for (int f = 0; f < args.ncomp; ++f) {
-        if constexpr (a == 0) out[f] = gather_at<A, s + 1>(args, aligned_rows, f, base, u, rows);
-        else out[f] = gather_at<A, s>(args, aligned_rows, f, base, l.w[0], rows);
-    }
+    for (int f = 0; f < args.ncomp; ++f) out[f] = gather_at<A, s + SX>(args, aligned_rows, f, sp.first_node, u[0], rows);
 }
 
 template <class A, class S, int D>
@@ -708,24 +695,17 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
         std::size_t p = b;
         for (; p + W <= e; p += W) {
             BatchLocation<A, S, D> l(geo, a.pos, p);
-            // Two groups one node apart along one axis: one footprint a node longer along it.
-            const auto adjacent = [&](const typename BatchLocation<A, S, D>::Group* gr, Batch<A>* o) PMF_LAMBDA_INLINE {
-                return with_adjacent_axis<D>(gr, a.in.stride, [&](auto ac, const auto& lo, const auto& hi) PMF_LAMBDA_INLINE {
-                    gather_adjacent<A, S, D, decltype(ac)::value>(a, l, aligned_rows, lo.first_node, lo.mask, hi.mask, o);
-                });
-            };
-            typename BatchLocation<A, S, D>::Group g[W];
+            typename BatchLocation<A, S, D>::Spread sp;
             Batch<A> out[max_fields];
-            int ng = 0;
             if (!l.in_domain) {
                 for (int k = 0; k < W; ++k) one(p + k);
                 continue;
             } else if (l.lattice_after_unwrap(geo)) {
-                gather_lattice(a, l, aligned_rows, l.first_node(a.in), nullptr, out);
-            } else if ((ng = l.groups(a.in, g)) == 2 && adjacent(g, out)) {
-            } else if (ng > 0) {
-                for (int f = 0; f < a.ncomp; ++f) out[f] = Batch<A>(real(0));
-                for (int k = 0; k < ng; ++k) gather_lattice(a, l, aligned_rows, g[k].first_node, &g[k].mask, out);
+                gather_lattice(a, l, aligned_rows, l.first_node(a.in), out);
+            } else if (l.spread(a.in, max_spreads<A, S, D>(), sp)) {
+                with_spread_x<A, S, D>(sp, [&](auto sx) PMF_LAMBDA_INLINE {
+                    gather_spread<A, S, D, decltype(sx)::value>(a, l, aligned_rows, sp, out);
+                });
             } else {
                 for (int k = 0; k < W; ++k) one(p + k);
                 continue;

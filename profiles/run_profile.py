@@ -1,7 +1,7 @@
-"""./pmflow profile: kernel scaling at 1 and 2 threads.
+"""./pmflow profile: kernel and full-step scaling at 1 and 2 threads.
 
-Runs the tuned (simd) lattice kernel benchmarks at 1 and 2 OpenMP threads (3 repetitions, medians)
-and writes profiles/results/<host>-<date>.md with ns/particle, speedup and parallel efficiency, and
+Runs the tuned (simd) lattice kernel benchmarks and the full VIC steps (step/vic/2d/1024,
+step/vic/3d/128) at 1 and 2 OpenMP threads (3 repetitions, medians) and writes profiles/results/<host>-<date>.md with ns/particle, speedup and parallel efficiency, and
 a PNG chart beside it. Timings on a shared machine are noisy: compare the two columns of one run.
 """
 import argparse
@@ -19,21 +19,26 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_FILTER = r"^(p2m|m2p|m2p3|remesh|remesh_split|sort)/(2d|3d)/(mp4|lambda42|cells)/simd/lattice/"
+# Full driver steps: their counter is ns per particle per step (all phases, glue included).
+STEP_FILTER = r"^step/vic/"
 
 
-def run(build, threads, filt, min_time, reps):
-    out = os.path.join(build, f"profile-{threads}t.json")
+def run(build, binary, counter, threads, filt, min_time, reps):
+    out = os.path.join(build, f"profile-{binary}-{threads}t.json")
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PROC_BIND="close")
-    cmd = [os.path.join(build, "bench", "bench_kernels"), f"--benchmark_filter={filt}",
-           f"--benchmark_min_time={min_time}", f"--benchmark_repetitions={reps}",
-           "--benchmark_report_aggregates_only=true", f"--benchmark_out={out}", "--benchmark_out_format=json"]
+    cmd = [os.path.join(build, "bench", binary), f"--benchmark_filter={filt}",
+           f"--benchmark_repetitions={reps}", "--benchmark_report_aggregates_only=true",
+           f"--benchmark_out={out}", "--benchmark_out_format=json"]
+    if min_time is not None:  # the step benchmarks fix their own iteration count
+        cmd.append(f"--benchmark_min_time={min_time}")
     subprocess.check_call(cmd, env=env, stdout=subprocess.DEVNULL)
     with open(out) as f:
         data = json.load(f)
     med = {}
     for b in data["benchmarks"]:
         if b.get("aggregate_name") == "median":
-            med[b["run_name"].replace("/real_time", "")] = b["ns_per_particle"]
+            name = b["run_name"].replace("/real_time", "").replace("/iterations:10", "")
+            med[name] = b[counter]
     return med, data["context"]
 
 
@@ -41,6 +46,7 @@ def main():
     ap = argparse.ArgumentParser(prog="./pmflow profile", description=__doc__)
     ap.add_argument("--build", required=True, help=argparse.SUPPRESS)
     ap.add_argument("--filter", default=DEFAULT_FILTER)
+    ap.add_argument("--step-filter", default=STEP_FILTER, help="full-step benchmarks ('' to skip)")
     ap.add_argument("--min-time", type=float, default=0.3)
     ap.add_argument("--repetitions", type=int, default=3)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
@@ -49,7 +55,12 @@ def main():
     results, ctx = {}, {}
     for t in args.threads:
         print(f"pmflow profile: {t} thread(s) …", file=sys.stderr)
-        results[t], ctx = run(args.build, t, args.filter, args.min_time, args.repetitions)
+        results[t], ctx = run(args.build, "bench_kernels", "ns_per_particle", t, args.filter,
+                              args.min_time, args.repetitions)
+        if args.step_filter:
+            steps, _ = run(args.build, "bench_drivers", "ns_per_particle_step", t, args.step_filter,
+                           None, args.repetitions)
+            results[t].update(steps)
     names = sorted(results[args.threads[0]])
     host = socket.gethostname().split(".")[0]
     date = datetime.date.today().isoformat()
@@ -60,7 +71,8 @@ def main():
     lines = [f"# Kernel scaling profile — {host}, {date}", "",
              f"Command: `./pmflow profile` (git {ctx.get('pmf_git_revision', '?')}, ISA {ctx.get('pmf_isa', '?')}, "
              f"{ctx.get('pmf_precision', '?')}, {ctx.get('num_cpus', '?')} CPUs at {ctx.get('mhz_per_cpu', '?')} MHz). "
-             f"Medians of {args.repetitions} repetitions; lattice particle sets (2D 1024², 3D 128³).", "",
+             f"Medians of {args.repetitions} repetitions; lattice particle sets (2D 1024², 3D 128³). "
+             "Kernels in ns per particle; `step/…` rows are whole VIC steps in ns per particle per step.", "",
              "| benchmark | " + " | ".join(f"ns/particle {t}T" for t in args.threads) +
              f" | speedup {tn}T/{t0}T | parallel efficiency |",
              "|---|" + "---|" * (len(args.threads) + 2)]

@@ -1,5 +1,5 @@
-// Particle sets for the kernel tests: the remeshed lattice after one step, shuffled, clustered, and
-// particles exactly on cell faces and on the periodic edge.
+// Particle sets for the kernel tests: the remeshed lattice after one step (at Eulerian CFL < ½ and
+// at about 2), shuffled, clustered, and particles exactly on cell faces and on the periodic edge.
 #pragma once
 #include "engine/binning.hpp"
 #include "engine/mesh.hpp"
@@ -13,13 +13,14 @@
 
 namespace pmf::test {
 
-enum class Layout { lattice, shuffled, clustered, faces };
+enum class Layout { lattice, shuffled, clustered, faces, advected };
 inline const char* to_string(Layout l) {
     switch (l) {
     case Layout::lattice: return "lattice";
     case Layout::shuffled: return "shuffled";
     case Layout::clustered: return "clustered";
     case Layout::faces: return "faces";
+    case Layout::advected: return "advected";
     }
     return "?";
 }
@@ -74,15 +75,19 @@ ParticleCase<D> make_case(Layout layout, const Grid<D>& g, int ncomp, unsigned s
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> U(0.0, 1.0);
     std::size_t n = g.nodes();
-    if (layout == Layout::lattice) {
-        // One particle per node in mesh order, moved by a smooth displacement of < 0.45 cells.
+    if (layout == Layout::lattice || layout == Layout::advected) {
+        // One particle per node in mesh order, moved by a smooth displacement of < 0.45 cells, or
+        // (advected) of up to 2 cells along x and y and 1 along the slow axis: the cells of 8
+        // consecutive particles then depart from a lattice by 0 to 3 cells per axis, as in a VIC
+        // step at Lagrangian CFL ¼ (Eulerian CFL ≈ 5).
         for (int d = 0; d < D; ++d) c.x[d].resize(n);
         std::size_t p = 0;
         for_each_node<D>(g.n, [&](const Index<D>& i) {
             for (int d = 0; d < D; ++d) {
                 double s = 0;
                 for (int e = 0; e < D; ++e) s += std::sin(0.37 * (e + 1) * i[e] + d);
-                c.x[d][p] = into_domain(g, d, g.x(d, i[d]) + 0.45 * g.h[d] * s / D);
+                const double amp = layout == Layout::lattice ? 0.45 : d == D - 1 && D > 1 ? 1.0 : 2.0;
+                c.x[d][p] = into_domain(g, d, g.x(d, i[d]) + amp * g.h[d] * s / D);
             }
             ++p;
         });

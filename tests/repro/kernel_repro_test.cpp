@@ -23,7 +23,7 @@ Grid<D> grid() {
 
 template <int D>
 void p2m_m2p_repro() {
-    for (Layout layout : {Layout::lattice, Layout::clustered, Layout::faces, Layout::shuffled}) {
+    for (Layout layout : {Layout::lattice, Layout::clustered, Layout::faces, Layout::shuffled, Layout::advected}) {
         auto c = test::make_case<D>(layout, grid<D>(), 3, 2);
         if (layout == Layout::lattice) // strays: particles several cells outside their slab
             for (auto& z : c.x[D - 1]) z = test::into_domain(c.grid, D - 1, z + 9.5 * c.grid.h[D - 1]);

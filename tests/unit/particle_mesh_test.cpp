@@ -1,5 +1,5 @@
 // Tuned P2M / M2P against the scalar reference on whole fields, for every ISA this machine runs,
-// every stencil, D = 1, 2, 3, and lattice / shuffled / clustered / on-face particle sets.
+// every stencil, D = 1, 2, 3, and lattice / shuffled / clustered / on-face / advected particle sets.
 #include "kernels/particle_mesh.hpp"
 #include "kernels/reference/particle_mesh.hpp"
 #include "kernels/stencil_dispatch.hpp"
@@ -68,7 +68,7 @@ double m2p_relative_error(std::string_view stencil, const test::ParticleCase<D>&
 template <int D>
 void compare_all() {
     const auto g = test_grid<D>();
-    for (Layout layout : {Layout::lattice, Layout::shuffled, Layout::clustered, Layout::faces}) {
+    for (Layout layout : {Layout::lattice, Layout::shuffled, Layout::clustered, Layout::faces, Layout::advected}) {
         const int ncomp = layout == Layout::lattice ? 3 : 1 + int(layout) % 3;
         const auto c = test::make_case<D>(layout, g, ncomp, 17 + int(layout));
         for (Isa isa : available_isas())
