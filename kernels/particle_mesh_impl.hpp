@@ -594,69 +594,82 @@ inline void gather_scalar(const M2PArgs<D>& a, const ScalarLocation<A, S, D>& l,
     }
 }
 
-/// Σ over rows of wr · (Σ_k w_x,k · row[k + lane]), k < SX, for one component: the interpolated
-/// values of W lattice particles whose first node is `in`; rows(f) calls f(row offset, wr) for each
-/// row of the footprint.
+/// Σ over rows of wr · (Σ_k w_x,k · row[k + lane]), k < SX, for NC components at once (they share
+/// the rows, their weights and the alignment): the interpolated values of W lattice particles whose
+/// first node is in[c]; rows(f) calls f(row offset, wr) for each row of the footprint.
 ///   Unaligned: SX unaligned loads per row, most of them split across cache lines.
-///   Aligned (AVX-512, rows of the view 64-byte aligned, `in` R values past a boundary): the row's
+///   Aligned (AVX-512, rows of the view 64-byte aligned, in[c] R values past a boundary): the row's
 ///   aligned vectors are loaded once and the windows formed by lane alignment (valignq).
-template <class A, int SX, int R, class Rows>
-PMF_INLINE Batch<A> gather_rows(const real* in, const Batch<A>* wx, Rows&& rows) {
+template <class A, int SX, int R, int NC, class Rows>
+PMF_INLINE void gather_rows(const real* const* in, const Batch<A>* wx, Rows&& rows, Batch<A>* res) {
     constexpr int W = width<A>;
-    Batch<A> acc[SX];
-    for (int k = 0; k < SX; ++k) acc[k] = Batch<A>(real(0));
+    Batch<A> acc[NC][SX];
+    for (auto& a : acc)
+        for (auto& v : a) v = Batch<A>(real(0));
     if constexpr (R < 0) {
         rows([&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
-            for (int k = 0; k < SX; ++k) acc[k] = xsimd::fma(wr, Batch<A>::load_unaligned(in + row + k), acc[k]);
+            for (int c = 0; c < NC; ++c)
+                for (int k = 0; k < SX; ++k) acc[c][k] = xsimd::fma(wr, Batch<A>::load_unaligned(in[c] + row + k), acc[c][k]);
         });
     } else {
         constexpr int M = (R + SX + W - 2) / W + 1; // aligned vectors under lanes R .. R + SX + W − 2
-        const real* const in0 = in - R;
         rows([&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
-            Batch<A> v[M];
-            for (int m = 0; m < M; ++m) v[m] = Batch<A>::load_aligned(in0 + row + m * W);
-            simd::static_for<SX>([&](auto kc) PMF_LAMBDA_INLINE {
-                constexpr int k = decltype(kc)::value, q = R + k;
-                if constexpr (q % W == 0) acc[k] = xsimd::fma(wr, v[q / W], acc[k]);
-                else acc[k] = xsimd::fma(wr, simd::window<q % W, A>(v[q / W], v[q / W + 1]), acc[k]);
-            });
+            for (int c = 0; c < NC; ++c) {
+                const real* const in0 = in[c] - R + row;
+                Batch<A> v[M];
+                for (int m = 0; m < M; ++m) v[m] = Batch<A>::load_aligned(in0 + m * W);
+                simd::static_for<SX>([&](auto kc) PMF_LAMBDA_INLINE {
+                    constexpr int k = decltype(kc)::value, q = R + k;
+                    if constexpr (q % W == 0) acc[c][k] = xsimd::fma(wr, v[q / W], acc[c][k]);
+                    else acc[c][k] = xsimd::fma(wr, simd::window<q % W, A>(v[q / W], v[q / W + 1]), acc[c][k]);
+                });
+            }
         });
     }
-    Batch<A> r = wx[0] * acc[0];
-    for (int k = 1; k < SX; ++k) r = xsimd::fma(wx[k], acc[k], r);
-    return r;
+    for (int c = 0; c < NC; ++c) {
+        Batch<A> r = wx[0] * acc[c][0];
+        for (int k = 1; k < SX; ++k) r = xsimd::fma(wx[k], acc[c][k], r);
+        res[c] = r;
+    }
 }
 
-/// gather_rows for component f at first node `base`, with the aligned form when the rows allow it.
-template <class A, int SX, class D_args, class Rows>
-PMF_INLINE Batch<A> gather_at(const D_args& a, bool aligned_rows, int f, std::ptrdiff_t base, const Batch<A>* wx,
-                              Rows&& rows) {
+/// out[f] for every component: gather_rows at first node `base`, three components per sweep over
+/// the rows where the accumulators fit the registers (the row weights are then formed once for the
+/// three), with the aligned form when the rows allow it.
+template <class A, int SX, int D, class Rows>
+PMF_INLINE void gather_at(const M2PArgs<D>& a, bool aligned_rows, std::ptrdiff_t base, const Batch<A>* wx, Rows&& rows,
+                          Batch<A>* out) {
     constexpr int W = width<A>;
-    const real* const in = a.in.comp(f) + base;
-    Batch<A> res;
-    if constexpr (simd::is_avx512<A>) {
-        if (aligned_rows) {
-            const int r = int(reinterpret_cast<std::uintptr_t>(in) / sizeof(real) % W);
-            simd::static_for<W>([&](auto rc) PMF_LAMBDA_INLINE {
-                if (r == decltype(rc)::value) res = gather_rows<A, SX, decltype(rc)::value>(in, wx, rows);
-            });
-            return res;
+    const auto sweep = [&]<int NC>(std::integral_constant<int, NC>, int f) PMF_LAMBDA_INLINE {
+        const real* in[NC];
+        for (int c = 0; c < NC; ++c) in[c] = a.in.comp(f + c) + base;
+        if constexpr (simd::is_avx512<A>) {
+            if (aligned_rows) {
+                const int r = int(reinterpret_cast<std::uintptr_t>(in[0]) / sizeof(real) % W);
+                simd::static_for<W>([&](auto rc) PMF_LAMBDA_INLINE {
+                    if (r == decltype(rc)::value) gather_rows<A, SX, decltype(rc)::value, NC>(in, wx, rows, out + f);
+                });
+                return;
+            }
         }
-    }
-    return gather_rows<A, SX, -1>(in, wx, rows);
+        gather_rows<A, SX, -1, NC>(in, wx, rows, out + f);
+    };
+    int f = 0;
+    // Where 3 SX accumulators and a row's windows fit the registers and the rows are many enough
+    // to pay for it (same-run minima, AVX-512, m2p3: 3D M'4 14.5 → 12.2 ns, 3D Λ4,2 33.8 → 30.6;
+    // 2D Λ4,2 5.8 → 6.6, so not there).
+    if constexpr (SX <= (D == 3 ? 6 : 5))
+        for (; f + 3 <= a.ncomp; f += 3) sweep(std::integral_constant<int, 3>{}, f);
+    for (; f < a.ncomp; ++f) sweep(std::integral_constant<int, 1>{}, f);
 }
 
 /// W lattice particles with first node `base`: out[f] = the interpolated values.
 template <class A, class S, int D>
 PMF_INLINE void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, bool aligned_rows,
                                std::ptrdiff_t base, std::type_identity_t<Batch<A>>* out) {
-    for (int f = 0; f < a.ncomp; ++f) {
-        prefetch_next_row<S, D, 0>(a.in.comp(f) + base, a.in);
-        const Batch<A> res = gather_at<A, S::support>(a, aligned_rows, f, base, l.w[0], [&](auto&& g) PMF_LAMBDA_INLINE {
-            for_each_row(l, a.in, g);
-        });
-        out[f] = res;
-    }
+    for (int f = 0; f < a.ncomp; ++f) prefetch_next_row<S, D, 0>(a.in.comp(f) + base, a.in);
+    gather_at<A, S::support>(a, aligned_rows, base, l.w[0], [&](auto&& g) PMF_LAMBDA_INLINE { for_each_row(l, a.in, g); },
+                             out);
 }
 
 /// W particles sharing a spread footprint (BatchLocation::spread): gather_rows over rows of s + SX
@@ -671,7 +684,7 @@ PMF_INLINE void gather_spread(const M2PArgs<D>& args, const BatchLocation<A, S, 
     const auto rows = [&](auto&& g) PMF_LAMBDA_INLINE {
         for_each_spread_row<D, A>(s, sp.span, u[D > 1 ? 1 : 0], u[D > 2 ? 2 : 0], args.in, g);
     };
-    for (int f = 0; f < args.ncomp; ++f) out[f] = gather_at<A, s + SX>(args, aligned_rows, f, sp.first_node, u[0], rows);
+    gather_at<A, s + SX>(args, aligned_rows, sp.first_node, u[0], rows, out);
 }
 
 template <class A, class S, int D>
