@@ -861,6 +861,103 @@ PhaseAreaShift restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int 
     return {delta, before};
 }
 
+ComponentAreaShift restore_component_areas(const Grid<2>& g, const MeshView<2>& phi, int c,
+                                           const std::vector<double>& targets, int layers) {
+    for (double t : targets) require(t > 0, "restore_component_areas", "target area ", t, " (must be > 0)");
+    require(layers >= 1, "restore_component_areas", "layers ", layers, " (at least 1)");
+    ComponentAreaShift r;
+    std::vector<int> label;
+    const int nc = label_phase(g, phi, c, label);
+    if (nc == 0 || std::size_t(nc) != targets.size()) return r;
+    const int nx = g.n[0], ny = g.n[1];
+    // Regions, layer by layer: a node joins at layer L the one component its 4 neighbours of layer
+    // L − 1 belong to; reached from two at once, it joins none (−2) and stops the front there.
+    std::vector<int> region(label), layer(label.size(), -1), next(label.size());
+    for (std::size_t k = 0; k < label.size(); ++k)
+        if (label[k] >= 0) layer[k] = 0;
+    auto wrap = [&](int i, int n, bool periodic) { return i < 0 || i >= n ? (periodic ? (i + n) % n : -1) : i; };
+    for (int L = 1; L <= layers; ++L) {
+        next = region;
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                const std::size_t k = std::size_t(j) * nx + i;
+                if (region[k] != -1) continue;
+                int found = -1;
+                const int nb[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
+                for (const auto& b : nb) {
+                    const int bi = wrap(b[0], nx, g.periodic[0]), bj = wrap(b[1], ny, g.periodic[1]);
+                    if (bi < 0 || bj < 0) continue;
+                    const std::size_t q = std::size_t(bj) * nx + bi;
+                    if (layer[q] != L - 1 || region[q] < 0) continue;
+                    found = found == -1 || found == region[q] ? region[q] : -2;
+                }
+                next[k] = found;
+            }
+        for (std::size_t k = 0; k < region.size(); ++k)
+            if (region[k] == -1 && next[k] != -1) region[k] = next[k], layer[k] = L;
+    }
+    std::vector<double> delta(std::size_t(nc), 0.0), prev_delta(std::size_t(nc), 0.0), prev_area(std::size_t(nc), 0.0);
+    std::vector<int> lab(label.size());
+    std::vector<real> entry(label.size()); // φ on entry: put back if Newton does not converge
+    for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) entry[std::size_t(j) * nx + i] = phi.at(c, {i, j});
+    bool converged = false;
+    double worst = 0; // max_k |A_k − target_k|/target_k at the last measure
+    for (int pass = 0; pass < 16 && !converged; ++pass) {
+        // the shifted field's components through the regions (a node that turned negative joins
+        // its region's component; the count cannot change within a region)
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                const std::size_t k = std::size_t(j) * nx + i;
+                lab[k] = phi.at(c, {i, j}) < 0 ? (region[k] >= 0 ? region[k] : label[k]) : -1;
+            }
+        std::vector<PhaseMeasures> m;
+        measure_phase(g, phi, c, nullptr, 0, &lab, nc, &m);
+        if (pass == 0)
+            for (const auto& a : m) r.area_before.push_back(a.area);
+        converged = true;
+        worst = 0;
+        std::vector<double> step(std::size_t(nc), 0.0);
+        for (int k = 0; k < nc; ++k) {
+            const auto& a = m[std::size_t(k)];
+            const double t = targets[std::size_t(k)];
+            worst = std::max(worst, std::abs(a.area - t) / t);
+            if (std::abs(a.area - t) <= 1e-12 * t || !(a.perimeter > 0)) continue;
+            converged = false;
+            // slope dA_k/dδ_k: P_k, then the secant (where the film between components is a few
+            // cells thin the perimeter underestimates it by a third, and Newton only oscillates in)
+            double slope = a.perimeter;
+            const std::size_t q = std::size_t(k);
+            if (pass > 0 && delta[q] != prev_delta[q]) {
+                const double sec = (a.area - prev_area[q]) / (delta[q] - prev_delta[q]);
+                if (sec > 0.1 * a.perimeter && sec < 10 * a.perimeter) slope = sec;
+            }
+            prev_delta[q] = delta[q], prev_area[q] = a.area;
+            step[q] = (t - a.area) / slope;
+        }
+        if (converged || pass == 15) break;
+        for (int k = 0; k < nc; ++k) delta[std::size_t(k)] += step[std::size_t(k)];
+        for_each_row<2>(g.n, [&](const Index<2>& row) {
+            real* p = phi.comp(c) + phi.offset(row);
+            const std::size_t k0 = std::size_t(row[1]) * nx;
+            for (int i = 0; i < nx; ++i)
+                if (region[k0 + i] >= 0) p[i] = real(p[i] - step[std::size_t(region[k0 + i])]);
+        });
+    }
+    if (!converged && worst > 1e-9) {
+        // A shift across a film a cell thin (just before a merger) changes the areas by jumps the
+        // slope P_k does not see (B1 at 64x128: 5 of 520 steps end at 2e-12 … 7e-4 after 16
+        // passes): left within 1e-9, φ keeps the shifts; else it is put back as it came, and the
+        // caller corrects the phase.
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) phi.at(c, {i, j}) = entry[std::size_t(j) * nx + i];
+        return r;
+    }
+    r.applied = true;
+    for (double d : delta) r.max_delta = std::max(r.max_delta, std::abs(d));
+    return r;
+}
+
 #define PMF_INSTANTIATE(D)                                                                                           \
     template void biharmonic_filter<D>(const MeshView<D>&, int, const GhostRules<D>&, double, double, const MeshView<D>&); \
     template void curvature<D>(const Grid<D>&, const MeshView<D>&, int, const MeshView<D>&, int, int, double, double); \

@@ -132,6 +132,25 @@ struct PhaseAreaShift {
 };
 PhaseAreaShift restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int c, double target);
 
+/// Restores the area of each component k of {φ < 0} (label_phase's numbering) to targets[k] by a
+/// shift φ ← φ − δ_k on the nodes of its region: its own nodes, and the outside nodes up to
+/// `layers` 4-connected steps away that are nearer to it than to any other component (layer by
+/// layer from the components; a node first reached from two components at once belongs to none
+/// and keeps its value, so mirror-symmetric φ gives mirror-symmetric regions). Newton on each
+/// A_k(δ) with slope P_k, then secant steps, as restore_phase_area, until every |A_k − target_k|
+/// ≤ 1e-12 target_k (at most 16 passes). Where the component count is not targets.size() (a
+/// merger, a break-up), or the passes end farther than 1e-9 from a target, φ is left as it came
+/// and `applied` is false. Targets are in label_phase's order (scan order of each component's
+/// first node): the caller keeps them in that order. The per-bubble form of the volume
+/// correction: one uniform shift moves area between bubbles whose transport errors differ.
+struct ComponentAreaShift {
+    bool applied = false;
+    double max_delta = 0;            ///< max_k |δ_k| (a length)
+    std::vector<double> area_before; ///< A_k(φ) on entry
+};
+ComponentAreaShift restore_component_areas(const Grid<2>& g, const MeshView<2>& phi, int c,
+                                           const std::vector<double>& targets, int layers = 8);
+
 /// Labels the 4-connected components of {φ < 0}: label[node] = 0, 1, … (scan order of their first
 /// node), −1 outside; returns the number of components.
 int label_phase(const Grid<2>& g, const MeshView<2>& phi, int c, std::vector<int>& label);

@@ -61,10 +61,13 @@
 //               remeshing and the centred κ leave φ's 2h modes undamped and unseen. With s = ½
 //               that drop stays at 5e-5 to t = 1, area within 1e-5 (docs/bubbles.md).
 //   area        numerics.area_correction = "phase": φ −= δ, one uniform shift that restores the
-//               initial area of {φ < 0} (kernels::restore_phase_area). Left alone the area drifts
-//               at ~4 %/time unit at 64x128 on B1 (2 % at 128x256), independently of Δt, from
-//               where the velocity varies across the smoothed interface (docs/bubbles.md); δ is
-//               reported (diagnostics area_correction, in cells).
+//               initial area of {φ < 0} (kernels::restore_phase_area); "components": φ −= δ_k
+//               around each bubble, restoring each bubble's initial area while they are as many
+//               as at the start (kernels::restore_component_areas), then the phase's. Left alone
+//               the area drifts at ~4 %/time unit at 64x128 on B1 (2 % at 128x256), independently
+//               of Δt, from where the velocity varies across the smoothed interface; one uniform
+//               shift then moves area from one bubble to the other (docs/bubbles.md). δ (max |δ_k|)
+//               is reported (diagnostics area_correction, in cells).
 //   geometry    H, ρ, μ, faces β, ν, f_σ/ρ, κ — once per step: φ is frozen during the sources
 //   sources     dω/dt on the mesh by the scene's RK, u, p recomputed per stage (pressure, sources)
 //   redistance  every numerics.redistance_every steps: closest-point redistancing of φ on the mesh
@@ -212,7 +215,8 @@ class Bubbles final : public Simulation {
         m_eps = s.get_real("numerics.interface_width") * min_h();
         m_redist_every = int(s.get_int("numerics.redistance_every"));
         m_filter = s.get_real("numerics.level_set_filter");
-        m_area_fix = s.get_string("numerics.area_correction") == "phase";
+        m_area_fix = s.get_string("numerics.area_correction") != "none";
+        m_area_fix_components = s.get_string("numerics.area_correction") == "components";
         m_redist.band = s.get_real("numerics.redistance_band");
         m_redist_stencil = s.get_string("numerics.redistance_stencil");
         m_kappa_interface = s.get_string("numerics.curvature") == "interface";
@@ -295,10 +299,8 @@ class Bubbles final : public Simulation {
         }
         if (m_area_fix) {
             auto t = m_timers.scope("area");
-            const auto r = restore_phase_area(m_grid, m_q.view(), QPHI, m_area0);
-            m_fix_last = r.delta / min_h();
-            m_fix_max = std::max(m_fix_max, std::abs(m_fix_last));
-            m_fix_sum += (m_area0 - r.area_before) / m_area0; // what this step's transport changed
+            // what this step's transport changed, put back
+            m_fix_sum += (m_area0 - correct_area()) / m_area0;
         }
         if (has_sources && !sources_first) sources(dt, false);
         if (m_redist_every > 0 && (m_step + 1) % m_redist_every == 0) {
@@ -546,6 +548,25 @@ class Bubbles final : public Simulation {
         m_area0_k.clear();
         for (const auto& c : m_comp) m_area0_k.push_back(c.area);
         m_drift_k.assign(m_area0_k.size(), 0.0);
+    }
+
+    /// numerics.area_correction: each bubble's area back to its initial value ("components", while
+    /// they are as many as at the start and the per-bubble Newton converges), else the phase's.
+    /// Records the shift (cells); returns the area of {φ < 0} found before it.
+    double correct_area() {
+        ComponentAreaShift rk;
+        if (m_area_fix_components && m_area0_k.size() > 1) rk = restore_component_areas(m_grid, m_q.view(), QPHI, m_area0_k);
+        double before = 0;
+        if (rk.applied) {
+            m_fix_last = rk.max_delta / min_h();
+            for (double a : rk.area_before) before += a;
+        } else {
+            const auto r = restore_phase_area(m_grid, m_q.view(), QPHI, m_area0);
+            m_fix_last = r.delta / min_h();
+            before = r.area_before;
+        }
+        m_fix_max = std::max(m_fix_max, std::abs(m_fix_last));
+        return before;
     }
 
     // ------------------------------------------------------------------------------------ velocity
@@ -1232,7 +1253,8 @@ class Bubbles final : public Simulation {
     std::vector<double> m_centres, m_radii, m_densities;
     int m_order = 4, m_redist_every = 0, m_ncarried = 2;
     double m_filter = 0; ///< numerics.level_set_filter
-    bool m_area_fix = false; ///< numerics.area_correction = "phase"
+    bool m_area_fix = false;            ///< numerics.area_correction ≠ "none"
+    bool m_area_fix_components = false; ///< numerics.area_correction = "components"
     double m_fix_last = 0, m_fix_max = 0; ///< its shift (cells): this step, the largest
     double m_fix_sum = 0;                 ///< Σ (A0 − A before the shift)/A0: the area it put back
     double m_asym_pre = 0;                                ///< max asymmetry before the merger
@@ -1300,8 +1322,10 @@ DriverInfo bubbles_driver() {
     k.min = 0, k.max = 1;
     s.add(k);
     k = scene_key("numerics.area_correction", KeyType::string,
-            "phase: shift φ uniformly every step to keep the area of {φ < 0} at its initial value; none: off", std::string("phase"));
-    k.choices = {"phase", "none"};
+            "phase: shift φ uniformly every step to keep the area of {φ < 0} at its initial value; components: shift it "
+            "around each bubble to keep each bubble's area while their number is the initial one (then as phase); none: off",
+            std::string("phase"));
+    k.choices = {"phase", "components", "none"};
     s.add(k);
     k = scene_key("numerics.redistance_every", KeyType::integer, "steps between redistancings of φ (0: never)", 10LL);
     k.min = 0;

@@ -1,16 +1,33 @@
 // drivers/bubbles B1 (BENCHMARKS.md, the seed's Fig. 2): two bubbles on the axis x = 1/2 rise and
 // merge, at 64x128 (the scene is 128x256). What is checked is what the issue asks of B1: the area
 // of each phase conserved to 1e-3 before the merger, and left-right symmetry to 1e-8 for the
-// symmetric set-up. The area holds by numerics.area_correction = "phase" (a uniform shift of φ per
-// step); the test bounds that shift too, so a scheme that drifts cannot hide behind it. Measured
+// symmetric set-up. The areas hold by numerics.area_correction = "components" (a shift of φ around
+// each bubble per step, restoring each bubble's area until they merge); the tests bound that shift
+// too, so a scheme that drifts cannot hide behind it, and check each bubble's area, not only the
+// phase's (a uniform shift held the phase to 3e-10 while moving 5.7 % of area between them). Measured
 // figures beside each assertion; docs/bubbles.md has the uncorrected drift and the per-bubble areas.
 #include "driver_support.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 using pmf::test::run_scene;
+
+namespace {
+
+/// max over the steps before the merger (two components) of |A_k − A_k(first step)|/A_k(first
+/// step), k = 1, 2: the area of each bubble (diagnostics area_1, area_2).
+double bubble_area_drift(const pmf::test::RunResult& r) {
+    const auto a1 = r.column("area_1"), a2 = r.column("area_2"), nc = r.column("components");
+    double d = 0;
+    for (std::size_t i = 0; i < nc.size() && nc[i] == 2; ++i)
+        d = std::max({d, std::abs(a1[i] - a1[0]) / a1[0], std::abs(a2[i] - a2[0]) / a2[0]});
+    return d;
+}
+
+} // namespace
 
 TEST(BubblesMerge, SurfaceTensionAreaAndSymmetryBeforeTheMerger) {
     const auto r = run_scene("drivers/scenes/two_bubbles.toml",
@@ -21,12 +38,15 @@ TEST(BubblesMerge, SurfaceTensionAreaAndSymmetryBeforeTheMerger) {
     std::printf("B1 sigma = 0.05, 64x128: t_merge %.3f, max area drift %.2e (correction: max %.4f cells/step, "
                 "sum %+.2e), asymmetry before the merger %.2e, to t = 1.6 %.2e\n",
                 tm, area, fix, fixsum, asym, asym_all);
-    EXPECT_GT(tm, 1.0);  // they merge inside the run: measured 1.311
+    EXPECT_GT(tm, 1.0);  // they merge inside the run: measured 1.304
     EXPECT_LT(tm, 1.6);
-    EXPECT_LE(area, 1e-3);  // the issue's bound; measured 3e-10 (the redistancing's per-bubble Newton)
-    EXPECT_LE(fix, 0.05);   // the correction stays a small fraction of a cell per step: measured 0.022
-    EXPECT_LE(asym, 1e-8);  // the issue's bound; measured 1.5e-10 (projection to 1e-10, mirror-safe redistancing)
-    EXPECT_LE(asym_all, 1e-6); // after the merger too: measured 2.0e-9
+    const double each = bubble_area_drift(r);
+    std::printf("  each bubble's area before the merger within %.2e\n", each);
+    EXPECT_LE(area, 1e-3);  // the issue's bound; measured 5.6e-11
+    EXPECT_LE(each, 1e-3);  // the issue's bound, for each bubble: measured 1.1e-10 (one uniform shift: 5.7e-2)
+    EXPECT_LE(fix, 0.05);   // the correction stays a small fraction of a cell per step: measured 0.039
+    EXPECT_LE(asym, 1e-8);  // the issue's bound; measured 1.3e-10 (projection to 1e-10, mirror-safe redistancing)
+    EXPECT_LE(asym_all, 1e-6); // after the merger too: measured 2.7e-10
     EXPECT_GE(r.metric("density_min"), 0.02 - 1e-12); // ρ from H(φ): within the phase values
     EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
 }
@@ -44,8 +64,11 @@ TEST(BubblesMerge, WithoutSurfaceTensionTheAreaHolds) {
                 tm, area, fix, r.metric("max_asymmetry_before_merge"));
     EXPECT_GT(tm, 0.3); // measured 0.422
     EXPECT_LT(tm, 0.6);
-    EXPECT_LE(area, 1e-3); // measured 1e-6
-    EXPECT_LE(fix, 0.05);  // measured 0.011
+    const double each = bubble_area_drift(r);
+    std::printf("  each bubble's area before the merger within %.2e\n", each);
+    EXPECT_LE(area, 1e-3); // measured 7e-13
+    EXPECT_LE(each, 1e-3); // each bubble: measured 8e-13
+    EXPECT_LE(fix, 0.05);  // measured 0.014
     EXPECT_GE(r.metric("density_min"), 0.02 - 1e-12);
     EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
 }

@@ -256,6 +256,53 @@ TEST(LevelSet, RestorePhaseAreaShiftsUniformlyToTheTarget) {
     EXPECT_LE(spread, 1e-12);
 }
 
+TEST(LevelSet, RestoreComponentAreasGivesEachBubbleItsOwnArea) {
+    // Two circles on the axis x = 1/2 (64 cells), the lower one grown by 0.3 h and the upper one
+    // shrunk by 0.2 h: one uniform shift cannot restore both; the per-component shift must bring
+    // each to its own target (1e-12, the Newton stop), undo each change (δ_k ≈ −0.3 h, +0.2 h), keep
+    // the field mirror-symmetric (the regions are grown layer by layer, ties to nobody), and leave
+    // nodes far from both untouched. With a wrong number of targets it must do nothing.
+    const Grid<2> g = box(64);
+    MeshField<2> m(g, 1, 1);
+    const double band = 8 * g.h[0];
+    auto pair = [&](double x, double y, double lo, double hi) {
+        return std::clamp(std::min(circle(x, y, 0.5, 0.3, 0.15) - lo, circle(x, y, 0.5, 0.68, 0.12) - hi), -band, band);
+    };
+    fill(g, m, [&](double x, double y) { return pair(x, y, 0, 0); });
+    std::vector<int> label;
+    std::vector<PhaseMeasures> per;
+    ASSERT_EQ(label_phase(g, m.view(), 0, label), 2);
+    measure_phase(g, m.view(), 0, nullptr, 0, &label, 2, &per);
+    const std::vector<double> targets = {per[0].area, per[1].area};
+    fill(g, m, [&](double x, double y) { return pair(x, y, 0.3 * g.h[0], -0.2 * g.h[0]); });
+    MeshField<2> before = m;
+    EXPECT_FALSE(restore_component_areas(g, m.view(), 0, {targets[0]}).applied);
+    EXPECT_TRUE(test::bitwise_equal(before, m)); // nothing done
+    const auto r = restore_component_areas(g, m.view(), 0, targets);
+    ASSERT_TRUE(r.applied);
+    ASSERT_EQ(label_phase(g, m.view(), 0, label), 2);
+    measure_phase(g, m.view(), 0, nullptr, 0, &label, 2, &per);
+    double asym = 0, moved_far = 0, d_lo = 0, d_hi = 0;
+    for_each_node<2>(g.n, [&](const Index<2>& i) {
+        const double v = m.at(0, i), mirror = m.at(0, {g.n[0] - 1 - i[0], i[1]});
+        asym = std::max(asym, std::abs(v - mirror));
+        const double x = g.x(0, i[0]), y = g.x(1, i[1]);
+        const double change = v - before.at(0, i);
+        if (std::min(circle(x, y, 0.5, 0.3, 0.15), circle(x, y, 0.5, 0.68, 0.12)) > 12 * g.h[0]) moved_far = std::max(moved_far, std::abs(change));
+        if (std::abs(circle(x, y, 0.5, 0.3, 0.15)) < g.h[0]) d_lo = change;
+        if (std::abs(circle(x, y, 0.5, 0.68, 0.12)) < g.h[0]) d_hi = change;
+    });
+    std::printf("  restore_component_areas: area errors %.2e, %.2e; shifts %.4f h, %.4f h; asymmetry %.1e\n",
+                per[0].area / targets[0] - 1, per[1].area / targets[1] - 1, d_lo / g.h[0], d_hi / g.h[0], asym);
+    EXPECT_NEAR(per[0].area / targets[0], 1.0, 1e-11); // the stop is 1e-12 relative
+    EXPECT_NEAR(per[1].area / targets[1], 1.0, 1e-11);
+    EXPECT_NEAR(d_lo / g.h[0], 0.3, 1e-2); // φ += 0.3 h around the lower one (measured to 1e-4 … 1e-3: O(h²) areas)
+    EXPECT_NEAR(d_hi / g.h[0], -0.2, 1e-2);
+    EXPECT_EQ(moved_far, 0.0);   // beyond the 8 layers of the regions
+    EXPECT_EQ(asym, 0.0);        // a mirror-symmetric field stays so, to the last bit
+    EXPECT_LE(r.max_delta / g.h[0], 0.31);
+}
+
 TEST(LevelSet, RedistanceKeepsAMirrorSymmetricFieldSymmetric) {
     // Two bubbles on the axis x = 1/2, a thin gap between them, one of them squashed (B1 near its
     // merger, 64 cells): the field is mirror-symmetric to the last bit (a function of |x − ½|).
