@@ -384,6 +384,7 @@ class Bubbles final : public Simulation {
         }
         if (m_area0_k.size() > 1) {
             w.field("t_merge", m_t_merge);
+            w.field("t_topology_change", m_t_topology); // first time the count left its initial value
             if (!m_grid.periodic[0]) w.field("max_asymmetry_before_merge", m_asym_pre);
             w.key("area_drift_before_merge").begin_array();
             for (double d : m_drift_k) w.value(d);
@@ -442,7 +443,7 @@ class Bubbles final : public Simulation {
         const double s[] = {m_area0, m_max_area_drift, m_t_merge, m_asym_max, m_rho_min_seen, m_rho_max_seen, m_umax_seen,
                             m_redist_shift, double(m_redist_fallback), double(m_p_its_total), double(m_p_calls), m_nu_eff,
                             m_min_dt[0], m_min_dt[1], m_min_dt[2], m_last_tracked, m_redist_area, m_redist_delta,
-                            m_fix_last, m_fix_max, m_fix_sum, m_asym_pre};
+                            m_fix_last, m_fix_max, m_fix_sum, m_asym_pre, m_t_topology};
         c.put<double>("bubbles.scalars", s);
     }
     void load(const Checkpoint& c) override {
@@ -456,14 +457,14 @@ class Bubbles final : public Simulation {
         m_area0_k = c.get<double>("bubbles.area0_k");
         m_drift_k = c.get<double>("bubbles.drift_k");
         const auto s = c.get<double>("bubbles.scalars");
-        require(s.size() >= 22, "bubbles checkpoint", "bubbles.scalars has ", s.size(),
-                " values, this version writes 22 (a checkpoint of an older pmflow)");
+        require(s.size() >= 23, "bubbles checkpoint", "bubbles.scalars has ", s.size(),
+                " values, this version writes 23 (a checkpoint of an older pmflow)");
         m_area0 = s[0], m_max_area_drift = s[1], m_t_merge = s[2], m_asym_max = s[3], m_rho_min_seen = s[4];
         m_rho_max_seen = s[5], m_umax_seen = s[6], m_redist_shift = s[7], m_redist_fallback = long(s[8]);
         m_p_its_total = long(s[9]), m_p_calls = long(s[10]), m_nu_eff = s[11];
         m_min_dt = {s[12], s[13], s[14]};
         m_last_tracked = s[15], m_redist_area = s[16], m_redist_delta = s[17];
-        m_fix_last = s[18], m_fix_max = s[19], m_fix_sum = s[20], m_asym_pre = s[21];
+        m_fix_last = s[18], m_fix_max = s[19], m_fix_sum = s[20], m_asym_pre = s[21], m_t_topology = s[22];
         m_stage1 = false;
         m_geo_valid = false;
         // the mesh image of the loaded particles, so that geometry() sees their φ
@@ -550,12 +551,15 @@ class Bubbles final : public Simulation {
         m_drift_k.assign(m_area0_k.size(), 0.0);
     }
 
-    /// numerics.area_correction: each bubble's area back to its initial value ("components", while
-    /// they are as many as at the start and the per-bubble Newton converges), else the phase's.
-    /// Records the shift (cells); returns the area of {φ < 0} found before it.
+    /// numerics.area_correction: each bubble's area back to its initial value ("components", until
+    /// the component count first leaves its initial value, and while the per-bubble Newton
+    /// converges), else the phase's. After a merger or a break-up the count can come back, but
+    /// the components are no longer the initial bubbles. Records the shift (cells); returns the area of
+    /// {φ < 0} found before it.
     double correct_area() {
         ComponentAreaShift rk;
-        if (m_area_fix_components && m_area0_k.size() > 1) rk = restore_component_areas(m_grid, m_q.view(), QPHI, m_area0_k);
+        if (m_area_fix_components && m_area0_k.size() > 1 && m_t_topology < 0)
+            rk = restore_component_areas(m_grid, m_q.view(), QPHI, m_area0_k);
         double before = 0;
         if (rk.applied) {
             m_fix_last = rk.max_delta / min_h();
@@ -1155,8 +1159,9 @@ class Bubbles final : public Simulation {
         if (!m_grid.periodic[0]) m_asym_max = std::max(m_asym_max, m_asym);
         if (m_area0_k.size() > 1) {
             if (m_t_merge < 0 && m_components < int(m_area0_k.size())) m_t_merge = m_t;
+            if (m_t_topology < 0 && m_components != int(m_area0_k.size())) m_t_topology = m_t;
             if (m_t_merge < 0 && !m_grid.periodic[0]) m_asym_pre = std::max(m_asym_pre, m_asym);
-            if (m_t_merge < 0)
+            if (m_t_topology < 0) // the components are still the initial bubbles
                 for (std::size_t k = 0; k < m_area0_k.size() && k < m_comp.size(); ++k)
                     m_drift_k[k] = std::max(m_drift_k[k], std::abs(m_comp[k].area - m_area0_k[k]) / m_area0_k[k]);
         }
@@ -1282,6 +1287,7 @@ class Bubbles final : public Simulation {
     PhaseMeasures m_meas;
     std::vector<PhaseMeasures> m_comp;
     std::vector<double> m_series, m_area0_k, m_drift_k;
+    double m_t_topology = -1; ///< first time the component count left its initial value (merger, break-up)
     double m_area0 = 0, m_max_area_drift = 0, m_t_merge = -1, m_asym_max = 0, m_rho_min_seen = 1e300, m_rho_max_seen = -1e300;
     double m_umax_seen = 0, m_redist_shift = 0, m_last_tracked = -1e300, m_redist_area = 0, m_redist_delta = 0;
     std::array<double, 3> m_min_dt{1e300, 1e300, 1e300};
