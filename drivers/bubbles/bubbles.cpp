@@ -312,6 +312,14 @@ class Bubbles final : public Simulation {
             m_redist_fallback += long(r.fallback);
             m_geo_valid = false;
         }
+        if (m_area_fix && m_redist_every > 0 && (m_step + 1) % m_redist_every == 0) {
+            // The redistancing keeps each component's area by its own closest-point attribution,
+            // which fails where a single redistancing relabels satellites (B1 without surface
+            // tension after the merger: the phase off by 4.9e-3 at 64x128): every step ends with
+            // the areas put back.
+            auto t = m_timers.scope("area");
+            correct_area();
+        }
         {
             auto t = m_timers.scope("regrid");
             regrid();

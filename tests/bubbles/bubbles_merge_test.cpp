@@ -42,11 +42,11 @@ TEST(BubblesMerge, SurfaceTensionAreaAndSymmetryBeforeTheMerger) {
     EXPECT_LT(tm, 1.6);
     const double each = bubble_area_drift(r);
     std::printf("  each bubble's area before the merger within %.2e\n", each);
-    EXPECT_LE(area, 1e-3);  // the bound; measured 5.6e-11
-    EXPECT_LE(each, 1e-3);  // the bound, for each bubble: measured 1.1e-10 (one uniform shift: 5.7e-2)
+    EXPECT_LE(area, 1e-3);  // the bound; measured 8.8e-13
+    EXPECT_LE(each, 1e-3);  // the bound, for each bubble: measured 1.0e-12 (one uniform shift: 5.7e-2)
     EXPECT_LE(fix, 0.05);   // the correction stays a small fraction of a cell per step: measured 0.039
-    EXPECT_LE(asym, 1e-8);  // the bound; measured 1.3e-10 (projection to 1e-10, mirror-safe redistancing)
-    EXPECT_LE(asym_all, 1e-6); // after the merger too: measured 2.7e-10
+    EXPECT_LE(asym, 1e-8);  // the bound; measured 1.1e-10 (projection to 1e-10, mirror-safe redistancing)
+    EXPECT_LE(asym_all, 1e-6); // after the merger too: measured 2.2e-10
     EXPECT_GE(r.metric("density_min"), 0.02 - 1e-12); // ρ from H(φ): within the phase values
     EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
 }
@@ -66,9 +66,9 @@ TEST(BubblesMerge, WithoutSurfaceTensionTheAreaHolds) {
     EXPECT_LT(tm, 0.6);
     const double each = bubble_area_drift(r);
     std::printf("  each bubble's area before the merger within %.2e\n", each);
-    EXPECT_LE(area, 1e-3); // measured 7e-13
+    EXPECT_LE(area, 1e-3); // measured 9.9e-13
     EXPECT_LE(each, 1e-3); // each bubble: measured 8e-13
-    EXPECT_LE(fix, 0.05);  // measured 0.014
+    EXPECT_LE(fix, 0.05);  // measured 0.008
     EXPECT_GE(r.metric("density_min"), 0.02 - 1e-12);
     EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
 }
