@@ -163,6 +163,9 @@ struct BatchLocation {
             for (int k = 1; k < W; ++k) lo = std::min(lo, t[k]), hi = std::max(hi, t[k]);
             sp.span[d] = int(hi - lo);
             if (sp.span[d] > max_span[d]) return false;
+            // Along x the shared footprint starts up to span nodes left of every lane's own (lane
+            // 0 in cell 0, lane 2 too): it must stay inside the ghosts, as a lattice's does.
+            if (d == 0 && int(lo) - S::shift < -v.ghost) return false;
             sp.e[d] = ed - Batch<A>(lo);
             sp.first_node += std::ptrdiff_t(int(lo) - S::shift) * v.stride[d];
         }
