@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <limits>
 
 namespace pmf::kernels {
 
@@ -922,8 +923,12 @@ ComponentAreaShift restore_component_areas(const Grid<2>& g, const MeshView<2>& 
             const auto& a = m[std::size_t(k)];
             const double t = targets[std::size_t(k)];
             worst = std::max(worst, std::abs(a.area - t) / t);
-            if (std::abs(a.area - t) <= 1e-12 * t || !(a.perimeter > 0)) continue;
+            if (std::abs(a.area - t) <= 1e-12 * t) continue;
             converged = false;
+            if (!(a.perimeter > 0)) { // a component that vanished: nothing to shift, no convergence
+                worst = std::numeric_limits<double>::infinity();
+                continue;
+            }
             // slope dA_k/dδ_k: P_k, then the secant (where the film between components is a few
             // cells thin the perimeter underestimates it by a third, and Newton only oscillates in)
             double slope = a.perimeter;
@@ -944,11 +949,15 @@ ComponentAreaShift restore_component_areas(const Grid<2>& g, const MeshView<2>& 
                 if (region[k0 + i] >= 0) p[i] = real(p[i] - step[std::size_t(region[k0 + i])]);
         });
     }
-    if (!converged && worst > 1e-9) {
+    // Two regions can touch without a node between them (a gap of an even number of nodes): a
+    // shift that closes it joins the bubbles while the regions still count them apart.
+    std::vector<int> relabel;
+    const bool joined = label_phase(g, phi, c, relabel) != nc;
+    if (joined || (!converged && worst > 1e-9)) {
         // A shift across a film a cell thin (just before a merger) changes the areas by jumps the
         // slope P_k does not see (B1 at 64x128: 5 of 520 steps end at 2e-12 … 7e-4 after 16
-        // passes): left within 1e-9, φ keeps the shifts; else it is put back as it came, and the
-        // caller corrects the phase.
+        // passes): left within 1e-9, φ keeps the shifts; else, or if the shift joined (or split)
+        // components, it is put back as it came, and the caller corrects the phase.
         for (int j = 0; j < ny; ++j)
             for (int i = 0; i < nx; ++i) phi.at(c, {i, j}) = entry[std::size_t(j) * nx + i];
         return r;

@@ -139,8 +139,8 @@ PhaseAreaShift restore_phase_area(const Grid<2>& g, const MeshView<2>& phi, int 
 /// and keeps its value, so mirror-symmetric φ gives mirror-symmetric regions). Newton on each
 /// A_k(δ) with slope P_k, then secant steps, as restore_phase_area, until every |A_k − target_k|
 /// ≤ 1e-12 target_k (at most 16 passes). Where the component count is not targets.size() (a
-/// merger, a break-up), or the passes end farther than 1e-9 from a target, φ is left as it came
-/// and `applied` is false. Targets are in label_phase's order (scan order of each component's
+/// merger, a break-up) before or after the shift, a component has no perimeter, or the passes end
+/// farther than 1e-9 from a target, φ is left as it came and `applied` is false. Targets are in label_phase's order (scan order of each component's
 /// first node): the caller keeps them in that order. The per-bubble form of the volume
 /// correction: one uniform shift moves area between bubbles whose transport errors differ.
 struct ComponentAreaShift {

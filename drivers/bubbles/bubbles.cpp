@@ -465,14 +465,15 @@ class Bubbles final : public Simulation {
         m_area0_k = c.get<double>("bubbles.area0_k");
         m_drift_k = c.get<double>("bubbles.drift_k");
         const auto s = c.get<double>("bubbles.scalars");
-        require(s.size() >= 23, "bubbles checkpoint", "bubbles.scalars has ", s.size(),
+        require(s.size() >= 22, "bubbles checkpoint", "bubbles.scalars has ", s.size(),
                 " values, this version writes 23 (a checkpoint of an older pmflow)");
         m_area0 = s[0], m_max_area_drift = s[1], m_t_merge = s[2], m_asym_max = s[3], m_rho_min_seen = s[4];
         m_rho_max_seen = s[5], m_umax_seen = s[6], m_redist_shift = s[7], m_redist_fallback = long(s[8]);
         m_p_its_total = long(s[9]), m_p_calls = long(s[10]), m_nu_eff = s[11];
         m_min_dt = {s[12], s[13], s[14]};
         m_last_tracked = s[15], m_redist_area = s[16], m_redist_delta = s[17];
-        m_fix_last = s[18], m_fix_max = s[19], m_fix_sum = s[20], m_asym_pre = s[21], m_t_topology = s[22];
+        m_fix_last = s[18], m_fix_max = s[19], m_fix_sum = s[20], m_asym_pre = s[21];
+        m_t_topology = s.size() > 22 ? s[22] : m_t_merge; // before 1f1be13: the merger was the first change
         m_stage1 = false;
         m_geo_valid = false;
         // the mesh image of the loaded particles, so that geometry() sees their φ

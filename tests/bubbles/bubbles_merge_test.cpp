@@ -21,6 +21,9 @@ namespace {
 /// step), k = 1, 2: the area of each bubble (diagnostics area_1, area_2).
 double bubble_area_drift(const pmf::test::RunResult& r) {
     const auto a1 = r.column("area_1"), a2 = r.column("area_2"), nc = r.column("components");
+    EXPECT_TRUE(!nc.empty() && a1.size() == nc.size() && a2.size() == nc.size() && nc[0] == 2)
+        << "diagnostics must have area_1, area_2 and components, two bubbles at the start";
+    if (nc.empty() || a1.size() != nc.size() || a2.size() != nc.size()) return 1e300;
     double d = 0;
     for (std::size_t i = 0; i < nc.size() && nc[i] == 2; ++i)
         d = std::max({d, std::abs(a1[i] - a1[0]) / a1[0], std::abs(a2[i] - a2[0]) / a2[0]});

@@ -288,7 +288,9 @@ TEST(LevelSet, RestoreComponentAreasGivesEachBubbleItsOwnArea) {
         asym = std::max(asym, std::abs(v - mirror));
         const double x = g.x(0, i[0]), y = g.x(1, i[1]);
         const double change = v - before.at(0, i);
-        if (std::min(circle(x, y, 0.5, 0.3, 0.15), circle(x, y, 0.5, 0.68, 0.12)) > 12 * g.h[0]) moved_far = std::max(moved_far, std::abs(change));
+        // beyond 8 layers: a node farther than 8 h from both circles is more than 8 steps from
+        // every inside node (a step is at most h)
+        if (std::min(circle(x, y, 0.5, 0.3, 0.15), circle(x, y, 0.5, 0.68, 0.12)) > 8.01 * g.h[0]) moved_far = std::max(moved_far, std::abs(change));
         if (std::abs(circle(x, y, 0.5, 0.3, 0.15)) < g.h[0]) d_lo = change;
         if (std::abs(circle(x, y, 0.5, 0.68, 0.12)) < g.h[0]) d_hi = change;
     });

@@ -69,7 +69,9 @@ template <int D>
 void compare_all() {
     const auto g = test_grid<D>();
     for (Layout layout : {Layout::lattice, Layout::shuffled, Layout::clustered, Layout::faces, Layout::advected}) {
-        const int ncomp = layout == Layout::lattice ? 3 : 1 + int(layout) % 3;
+        // three components where the gathers take them in one sweep (lattice: spans ≤ 1; advected:
+        // spans to 2, SX = s + 2)
+        const int ncomp = layout == Layout::lattice || layout == Layout::advected ? 3 : 1 + int(layout) % 3;
         const auto c = test::make_case<D>(layout, g, ncomp, 17 + int(layout));
         for (Isa isa : available_isas())
             for (auto s : stencil_names) {
