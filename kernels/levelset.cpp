@@ -645,6 +645,28 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
 
 // ------------------------------------------------------------------------------------ phase measures (2D)
 
+namespace {
+
+/// Calls f(bi, bj) for the 4 neighbours of node (i, j) inside the mesh, across periodic axes.
+template <class F>
+void for_each_neighbour4(const Grid<2>& g, int i, int j, F&& f) {
+    const int nb[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
+    for (const auto& b : nb) {
+        int bi = b[0], bj = b[1];
+        if (bi < 0 || bi >= g.n[0]) {
+            if (!g.periodic[0]) continue;
+            bi = (bi + g.n[0]) % g.n[0];
+        }
+        if (bj < 0 || bj >= g.n[1]) {
+            if (!g.periodic[1]) continue;
+            bj = (bj + g.n[1]) % g.n[1];
+        }
+        f(bi, bj);
+    }
+}
+
+} // namespace
+
 int label_phase(const Grid<2>& g, const MeshView<2>& phi, int c, std::vector<int>& label) {
     const int nx = g.n[0], ny = g.n[1];
     label.assign(std::size_t(nx) * ny, -1);
@@ -659,23 +681,12 @@ int label_phase(const Grid<2>& g, const MeshView<2>& phi, int c, std::vector<int
             while (!queue.empty()) {
                 const int q = queue.front();
                 queue.pop_front();
-                const int qi = q % nx, qj = q / nx;
-                const int nb[4][2] = {{qi - 1, qj}, {qi + 1, qj}, {qi, qj - 1}, {qi, qj + 1}};
-                for (const auto& b : nb) {
-                    int bi = b[0], bj = b[1];
-                    if (bi < 0 || bi >= nx) {
-                        if (!g.periodic[0]) continue;
-                        bi = (bi + nx) % nx;
-                    }
-                    if (bj < 0 || bj >= ny) {
-                        if (!g.periodic[1]) continue;
-                        bj = (bj + ny) % ny;
-                    }
+                for_each_neighbour4(g, q % nx, q / nx, [&](int bi, int bj) {
                     const std::size_t k = std::size_t(bj) * nx + bi;
-                    if (label[k] >= 0 || !inside(bi, bj)) continue;
+                    if (label[k] >= 0 || !inside(bi, bj)) return;
                     label[k] = count;
                     queue.push_back(int(k));
-                }
+                });
             }
             ++count;
         }
@@ -876,7 +887,6 @@ ComponentAreaShift restore_component_areas(const Grid<2>& g, const MeshView<2>& 
     std::vector<int> region(label), layer(label.size(), -1), next(label.size());
     for (std::size_t k = 0; k < label.size(); ++k)
         if (label[k] >= 0) layer[k] = 0;
-    auto wrap = [&](int i, int n, bool periodic) { return i < 0 || i >= n ? (periodic ? (i + n) % n : -1) : i; };
     for (int L = 1; L <= layers; ++L) {
         next = region;
         for (int j = 0; j < ny; ++j)
@@ -884,14 +894,11 @@ ComponentAreaShift restore_component_areas(const Grid<2>& g, const MeshView<2>& 
                 const std::size_t k = std::size_t(j) * nx + i;
                 if (region[k] != -1) continue;
                 int found = -1;
-                const int nb[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
-                for (const auto& b : nb) {
-                    const int bi = wrap(b[0], nx, g.periodic[0]), bj = wrap(b[1], ny, g.periodic[1]);
-                    if (bi < 0 || bj < 0) continue;
+                for_each_neighbour4(g, i, j, [&](int bi, int bj) {
                     const std::size_t q = std::size_t(bj) * nx + bi;
-                    if (layer[q] != L - 1 || region[q] < 0) continue;
+                    if (layer[q] != L - 1 || region[q] < 0) return;
                     found = found == -1 || found == region[q] ? region[q] : -2;
-                }
+                });
                 next[k] = found;
             }
         for (std::size_t k = 0; k < region.size(); ++k)

@@ -304,21 +304,23 @@ class Bubbles final : public Simulation {
         }
         if (has_sources && !sources_first) sources(dt, false);
         if (m_redist_every > 0 && (m_step + 1) % m_redist_every == 0) {
-            auto t = m_timers.scope("redistance");
-            const auto r = redistance<2>(m_grid, m_q.view(), QPHI, m_rule_phi, m_redist);
-            m_redist_shift = std::max(m_redist_shift, r.max_change);
-            m_redist_area += r.area_change;
-            m_redist_delta = std::max(m_redist_delta, r.max_shift);
-            m_redist_fallback += long(r.fallback);
-            m_geo_valid = false;
-        }
-        if (m_area_fix && m_redist_every > 0 && (m_step + 1) % m_redist_every == 0) {
-            // The redistancing keeps each component's area by its own closest-point attribution,
-            // which fails where a single redistancing relabels satellites (B1 without surface
-            // tension after the merger: the phase off by 4.9e-3 at 64x128): every step ends with
-            // the areas put back.
-            auto t = m_timers.scope("area");
-            correct_area();
+            {
+                auto t = m_timers.scope("redistance");
+                const auto r = redistance<2>(m_grid, m_q.view(), QPHI, m_rule_phi, m_redist);
+                m_redist_shift = std::max(m_redist_shift, r.max_change);
+                m_redist_area += r.area_change;
+                m_redist_delta = std::max(m_redist_delta, r.max_shift);
+                m_redist_fallback += long(r.fallback);
+                m_geo_valid = false;
+            }
+            if (m_area_fix) {
+                // The redistancing keeps each component's area by its own closest-point
+                // attribution, which fails where a single redistancing relabels satellites (B1
+                // without surface tension after the merger: the phase off by 4.9e-3 at 64x128):
+                // every step ends with the areas put back.
+                auto t = m_timers.scope("area");
+                correct_area();
+            }
         }
         {
             auto t = m_timers.scope("regrid");
