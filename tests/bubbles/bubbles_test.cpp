@@ -108,3 +108,28 @@ TEST(BubblesRepro, OneAndTwoThreadsBitwise) {
             EXPECT_EQ(std::memcmp(&a.rows[k][c], &b.rows[k][c], sizeof(double)), 0) << "row " << k << " " << a.names[c];
     EXPECT_EQ(a.metrics_json, b.metrics_json);
 }
+
+TEST(BubblesRepro, RestartFromACheckpointContinuesBitForBit) {
+    // The checkpoint holds the particles and the projection's warm starts (per slot of solves):
+    // a restart after an odd number of steps, where the splitting order alternates, must go on
+    // exactly as the uninterrupted run, the PCG iterations included.
+    const std::vector<std::string> sets = {"mesh.cells=[32,64]", "time.end=1.0", "output.pictures=[]", "output.fields=[]"};
+    const auto scene = pmf::Scene::load(pmf::test::source_dir() + "/drivers/scenes/hysing_case1.toml", sets,
+                                        pmf::drivers::schema_lookup());
+    const auto* d = pmf::drivers::find_driver(scene.driver());
+    auto straight = d->create(scene);
+    for (int k = 0; k < 15; ++k) straight->advance(1.0);
+    pmf::Checkpoint c;
+    straight->save(c);
+    auto resumed = d->create(scene);
+    resumed->load(c);
+    for (int k = 0; k < 15; ++k) {
+        straight->advance(1.0);
+        resumed->advance(1.0);
+        const auto a = straight->diagnostics(), b = resumed->diagnostics();
+        ASSERT_EQ(a.size(), b.size());
+        for (std::size_t i = 0; i < a.size(); ++i)
+            EXPECT_EQ(std::memcmp(&a[i], &b[i], sizeof(double)), 0) << "step " << straight->step() << " column " << i;
+    }
+    EXPECT_EQ(resumed->step(), straight->step());
+}
