@@ -2,6 +2,7 @@
 // measured in the same run, so the overhead of the solver (copies, spectral products) reads as a ratio:
 //   biot_savart/3d/128/periodic   vs  fft/3d/128/3r2c+3c2r
 //   biot_savart/2d/1024/unbounded vs  fft/2d/2048/1r2c+2c2r   (the padded grid)
+//   fft/2d/127x255/dst1/rows      vs  fft/2d/127x255/dst1/fftw (the wall transforms of drivers/bubbles)
 //   poisson/<d>d/<n>/<bc>
 //   op/<d>d/<n>/<operator>/o<order>
 #include "bench_support.hpp"
@@ -45,6 +46,34 @@ void bm_fft(benchmark::State& st, int D, int n, int forward, int backward) {
         t.stop();
     }
     st.counters["ns_per_node"] = t.ns_per(double(r.size()), st);
+}
+
+/// A forward and a backward 2D DST-I of nx × ny (B2's walls: 127 × 255 interior nodes), by FFTW's
+/// 2D r2r plan or by rows (RowTransform2D: packed complex FFTs and a transpose).
+void bm_dst2d(benchmark::State& st, int nx, int ny, bool by_rows) {
+    const std::array<int, 2> n = {nx, ny};
+    const std::array<R2RKind, 2> k = {R2RKind::dst1, R2RKind::dst1};
+    AlignedBuffer<double> a(std::size_t(nx) * ny), b(a.size());
+    for (std::size_t i = 0; i < a.size(); ++i) a[i] = std::sin(0.01 * i);
+    FftPlan plan;
+    RowTransform2D rows;
+    if (by_rows) rows = RowTransform2D(k, n);
+    else plan = FftPlan::r2r(n, k);
+    bench::ItemTimer t;
+    for (auto _ : st) {
+        t.start();
+        if (by_rows) {
+            rows.forward(a.data(), b.data());
+            rows.backward(b.data(), a.data());
+        } else {
+            plan.execute_r2r(a.data(), b.data());
+            plan.execute_r2r(b.data(), a.data());
+        }
+        benchmark::ClobberMemory();
+        t.stop();
+        for (std::size_t i = 0; i < a.size(); ++i) a[i] *= 1.0 / (4.0 * (nx + 1) * (ny + 1)); // keep the data bounded
+    }
+    st.counters["ns_per_node"] = t.ns_per(double(a.size()), st);
 }
 
 template <int D>
@@ -138,6 +167,10 @@ int main(int argc, char** argv) {
     add("fft/2d/" + s2p + "/1r2c+2c2r", [=](benchmark::State& st) { bm_fft(st, 2, 2 * n2, 1, 2); });
     add("biot_savart/2d/" + s2 + "/periodic", [=](benchmark::State& st) { bm_biot_savart<2>(st, n2, PB::periodic); });
     add("fft/2d/" + s2 + "/1r2c+2c2r", [=](benchmark::State& st) { bm_fft(st, 2, n2, 1, 2); });
+    const int wx = size(127, 15), wy = size(255, 31);
+    const std::string sw = std::to_string(wx) + "x" + std::to_string(wy);
+    add("fft/2d/" + sw + "/dst1/fftw", [=](benchmark::State& st) { bm_dst2d(st, wx, wy, false); });
+    add("fft/2d/" + sw + "/dst1/rows", [=](benchmark::State& st) { bm_dst2d(st, wx, wy, true); });
     add("poisson/2d/" + s2 + "/periodic", [=](benchmark::State& st) { bm_poisson<2>(st, n2, {PB::periodic, PB::periodic}); });
     add("poisson/2d/" + s2 + "/walls", [=](benchmark::State& st) { bm_poisson<2>(st, n2, {PB::periodic, PB::dirichlet}); });
     add("poisson/3d/" + s3 + "/periodic", [=](benchmark::State& st) { bm_poisson<3>(st, n3, {PB::periodic, PB::periodic, PB::periodic}); });

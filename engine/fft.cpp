@@ -3,6 +3,8 @@
 #include "engine/error.hpp"
 
 #include <fftw3.h>
+
+#include <algorithm>
 #include <omp.h>
 
 #include <mutex>
@@ -141,6 +143,103 @@ FftPlan FftPlan::r2r(std::span<const int> n, std::span<const R2RKind> kinds, Fft
     p.m_plan = fftw_plan_r2r(int(dims.size()), dims.data(), in.data(), out.data(), k.data(), flags_of(rigour));
     require(p.m_plan != nullptr, "FftPlan::r2r", "FFTW could not plan the transform");
     return p;
+}
+
+FftPlan FftPlan::dft_rows(int n, int howmany, FftRigour rigour) {
+    require(n >= 1 && howmany >= 1, "FftPlan::dft_rows", "length ", n, " and count ", howmany, " must be >= 1");
+    fft_initialise();
+    FftPlan p;
+    p.m_kind = 3;
+    p.m_complex = std::size_t(n) * std::size_t(howmany);
+    AlignedBuffer<Complex> in(p.m_complex), out(p.m_complex);
+    auto* i = reinterpret_cast<fftw_complex*>(in.data());
+    auto* o = reinterpret_cast<fftw_complex*>(out.data());
+    std::lock_guard lock(g_planner);
+    fftw_plan_with_nthreads(omp_get_max_threads());
+    p.m_plan = fftw_plan_many_dft(1, &n, howmany, i, nullptr, 1, n, o, nullptr, 1, n, FFTW_FORWARD, flags_of(rigour));
+    require(p.m_plan != nullptr, "FftPlan::dft_rows", "FFTW could not plan the transform");
+    return p;
+}
+
+void FftPlan::execute_dft(Complex* in, Complex* out) const {
+    require(m_plan && m_kind == 3, "FftPlan::execute_dft", "not a complex DFT plan");
+    fftw_execute_dft(static_cast<fftw_plan>(m_plan), reinterpret_cast<fftw_complex*>(in), reinterpret_cast<fftw_complex*>(out));
+}
+
+RowTransform::RowTransform(R2RKind kind, int n, int rows, FftRigour rigour) : m_kind(kind), m_n(n), m_rows(rows) {
+    require(kind == R2RKind::dst1 || kind == R2RKind::dct1, "RowTransform", "kind must be dst1 or dct1");
+    require(rows >= 1 && n >= (kind == R2RKind::dct1 ? 2 : 1), "RowTransform", "length ", n, " (dct1: >= 2, dst1: >= 1) and ",
+            rows, " rows (>= 1)");
+    m_len = kind == R2RKind::dst1 ? 2 * (n + 1) : 2 * (n - 1);
+    m_pairs = (rows + 1) / 2;
+    m_plan = FftPlan::dft_rows(m_len, m_pairs, rigour);
+    m_z.reset(m_plan.complex_size());
+    m_Z.reset(m_plan.complex_size());
+}
+
+void RowTransform::execute(const double* in, double* out) const {
+    const int n = m_n, L = m_len, rows = m_rows;
+    const bool odd = m_kind == R2RKind::dst1;
+    Complex* z = m_z.data();
+#pragma omp parallel for schedule(static)
+    for (int p = 0; p < m_pairs; ++p) {
+        const double* a = in + std::ptrdiff_t(2 * p) * n;
+        const double* b = 2 * p + 1 < rows ? a + n : nullptr;
+        Complex* e = z + std::ptrdiff_t(p) * L;
+        auto x = [&](int j) { return Complex(a[j], b ? b[j] : 0.0); };
+        if (odd) {
+            e[0] = e[n + 1] = 0;
+            for (int j = 0; j < n; ++j) e[j + 1] = x(j), e[L - 1 - j] = -x(j);
+        } else {
+            for (int j = 0; j < n; ++j) e[j] = x(j);
+            for (int j = 1; j < n - 1; ++j) e[L - j] = x(j);
+        }
+    }
+    m_plan.execute_dft(z, m_Z.data());
+    const Complex* Z = m_Z.data();
+#pragma omp parallel for schedule(static)
+    for (int p = 0; p < m_pairs; ++p) {
+        double* a = out + std::ptrdiff_t(2 * p) * n;
+        double* b = 2 * p + 1 < rows ? a + n : nullptr;
+        const Complex* s = Z + std::ptrdiff_t(p) * L;
+        if (odd) { // Z_{k+1} = −i Y^a_k + Y^b_k
+            for (int k = 0; k < n; ++k) a[k] = -s[k + 1].imag();
+            if (b)
+                for (int k = 0; k < n; ++k) b[k] = s[k + 1].real();
+        } else { // Z_k = Y^a_k + i Y^b_k
+            for (int k = 0; k < n; ++k) a[k] = s[k].real();
+            if (b)
+                for (int k = 0; k < n; ++k) b[k] = s[k].imag();
+        }
+    }
+}
+
+void transpose(const double* a, double* b, int nx, int ny) {
+    constexpr int B = 32;
+    const int bx = (nx + B - 1) / B, by = (ny + B - 1) / B;
+#pragma omp parallel for schedule(static)
+    for (int t = 0; t < bx * by; ++t) {
+        const int i0 = (t % bx) * B, j0 = (t / bx) * B;
+        const int i1 = std::min(nx, i0 + B), j1 = std::min(ny, j0 + B);
+        for (int i = i0; i < i1; ++i)
+            for (int j = j0; j < j1; ++j) b[std::size_t(i) * std::size_t(ny) + std::size_t(j)] = a[std::size_t(j) * std::size_t(nx) + std::size_t(i)];
+    }
+}
+
+RowTransform2D::RowTransform2D(std::array<R2RKind, 2> kinds, std::array<int, 2> n, FftRigour rigour)
+    : m_n(n), m_x(kinds[0], n[0], n[1], rigour), m_y(kinds[1], n[1], n[0], rigour), m_work(size()) {}
+
+void RowTransform2D::forward(const double* in, double* out) const {
+    m_x.execute(in, m_work.data());
+    transpose(m_work.data(), out, m_n[0], m_n[1]);
+    m_y.execute(out, out);
+}
+
+void RowTransform2D::backward(double* in, double* out) const {
+    require(in != out, "RowTransform2D::backward", "in and out must differ");
+    m_y.execute(in, in);
+    transpose(in, out, m_n[1], m_n[0]);
+    m_x.execute(out, out);
 }
 
 void FftPlan::execute_r2c(double* in, Complex* out) const {

@@ -3,6 +3,7 @@
 #include "engine/error.hpp"
 #include "kernels/operators.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <cstdio>
@@ -50,6 +51,9 @@ struct Across {
 ///   periodic   R2HC / HC2R,   λ(m) = (2/h)² sin²(π m'/n),  m' = min(m, n − m)
 ///   neumann    DCT-I of all nodes,      λ(m) = (2/h)² sin²(π m/(2(n − 1)))
 ///   dirichlet  DST-I of the interior,   λ(m) = (2/h)² sin²(π (m + 1)/(2(n − 1)))
+///
+/// In 2D with walls on both axes the transforms go by rows instead (engine RowTransform2D, two
+/// rows per complex FFT), with the symbol kept transposed (bench_solvers fft/2d/127x255/dst1/*).
 template <int D>
 struct FastInverse {
     Grid<D> grid;
@@ -58,6 +62,8 @@ struct FastInverse {
     Index<D> from{};
     FftPlan fwd, bwd;
     AlignedBuffer<double> a, b, inv;
+    bool by_rows = false;
+    RowTransform2D rows; // by_rows: the 2D transform by rows (spectrum y fastest)
 
     void setup(const Grid<D>& g, const std::array<PoissonBoundary, D>& bcs, FftRigour rigour) {
         grid = g, bc = bcs;
@@ -84,11 +90,18 @@ struct FastInverse {
             }
         }
         const std::span<const int> dims(tn.data(), D);
-        fwd = FftPlan::r2r(dims, kf, rigour);
-        bwd = FftPlan::r2r(dims, kb, rigour);
-        a.reset(fwd.real_size());
-        b.reset(fwd.real_size());
-        inv.reset(fwd.real_size());
+        std::size_t size = 1;
+        for (int d = 0; d < D; ++d) size *= std::size_t(tn[d]);
+        if constexpr (D == 2) by_rows = bc[0] != PoissonBoundary::periodic && bc[1] != PoissonBoundary::periodic;
+        if (by_rows) {
+            rows = RowTransform2D({kf[0], kf[D - 1]}, {tn[0], tn[D - 1]}, rigour);
+        } else {
+            fwd = FftPlan::r2r(dims, kf, rigour);
+            bwd = FftPlan::r2r(dims, kb, rigour);
+        }
+        a.reset(size);
+        b.reset(size);
+        inv.reset(size);
         for_each_row<D>(tn, [&](const Index<D>& r) {
             std::size_t base = 0, st = 1;
             double rest = 0;
@@ -102,6 +115,10 @@ struct FastInverse {
                 inv[base + std::size_t(m)] = l > 0 ? 1.0 / (l * norm) : 0.0;
             }
         });
+        if (by_rows) { // the spectrum is y fastest there
+            transpose(inv.data(), b.data(), tn[0], tn[D - 1]);
+            std::copy(b.data(), b.data() + size, inv.data());
+        }
     }
 
     /// out[co] = (−L_1)⁻¹ f[cf] on the interior (0 on Dirichlet walls; the zero mode removed).
@@ -113,11 +130,19 @@ struct FastInverse {
             const real* p = f.comp(cf) + f.offset(src);
             for (int i = 0; i < tn[0]; ++i) a[dst + std::size_t(i)] = p[i];
         });
-        fwd.execute_r2r(a.data(), b.data());
         const std::ptrdiff_t n = std::ptrdiff_t(b.size());
+        if (by_rows) {
+            rows.forward(a.data(), b.data());
+        } else {
+            fwd.execute_r2r(a.data(), b.data());
+        }
 #pragma omp parallel for schedule(static)
         for (std::ptrdiff_t i = 0; i < n; ++i) b[i] *= inv[i];
-        bwd.execute_r2r(b.data(), a.data());
+        if (by_rows) {
+            rows.backward(b.data(), a.data());
+        } else {
+            bwd.execute_r2r(b.data(), a.data());
+        }
         for_each_row<D>(grid.n, [&](const Index<D>& r) {
             real* q = out.comp(co) + out.offset(r);
             bool wall_row = false;

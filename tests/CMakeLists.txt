@@ -14,6 +14,7 @@ endfunction()
 pmf_test(test_unit unit
   unit/stencil_test.cpp
   unit/storage_test.cpp
+  unit/fft_test.cpp
   unit/particle_mesh_test.cpp
   unit/remesh_test.cpp
   unit/scene_test.cpp
