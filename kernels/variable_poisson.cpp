@@ -393,25 +393,33 @@ struct VariablePoisson<D>::Impl {
         if (!any_dirichlet()) shift(w, cz, mean(w, cz));
     }
 
-    /// s = β̄^{−1/2} per node (component 7 of the work field).
+    /// s = β̄^{−1/2} per node (component 7 of the work field): β̄ the mean over the node's links
+    /// (2D of them, one fewer per wall the node sits on), summed axis by axis, upper link first.
     void scaling(const MeshView<D>& beta) {
         auto w = work.view();
+        const int n0 = grid.n[0];
+        const bool per0 = grid.periodic[0];
         for_each_row<D>(grid.n, [&](const Index<D>& r) {
             real* sv = w.comp(7) + w.offset(r);
-            for (int i = 0; i < grid.n[0]; ++i) {
-                Index<D> k = r;
-                k[0] = i;
+            const real* B0 = beta.comp(0) + beta.offset(r);
+            std::array<const real*, D> hi{}, lo{};
+            int walls = 0;
+            for (int d = 1; d < D; ++d) {
+                const Across<D> a(r, d, grid.n, grid.periodic[d]);
+                hi[d] = a.wall_hi ? nullptr : beta.comp(d) + beta.offset(r);
+                lo[d] = a.wall_lo ? nullptr : beta.comp(d) + beta.offset(a.lo);
+                walls += a.wall_hi + a.wall_lo;
+            }
+            for (int i = 0; i < n0; ++i) {
+                const bool h0 = per0 || i < n0 - 1, l0 = per0 || i > 0;
                 double sum = 0;
-                int cnt = 0;
-                for (int d = 0; d < D; ++d) {
-                    const bool hi = grid.periodic[d] || k[d] < grid.n[d] - 1, lo = grid.periodic[d] || k[d] > 0;
-                    if (hi) sum += beta.at(d, k), ++cnt;
-                    if (lo) {
-                        Index<D> m = k;
-                        m[d] = k[d] > 0 ? k[d] - 1 : grid.n[d] - 1;
-                        sum += beta.at(d, m), ++cnt;
-                    }
+                if (h0) sum += B0[i];
+                if (l0) sum += B0[i > 0 ? i - 1 : n0 - 1];
+                for (int d = 1; d < D; ++d) {
+                    if (hi[d]) sum += hi[d][i];
+                    if (lo[d]) sum += lo[d][i];
                 }
+                const int cnt = 2 * D - walls - !h0 - !l0;
                 sv[i] = real(1 / std::sqrt(sum / cnt));
             }
         });
