@@ -472,6 +472,19 @@ void preserve_component_areas(const Grid<D>& g, const MeshView<D>& phi, int c, c
     }
 }
 
+/// Distance from x to the cell of centre c (the nearest periodic image), 0 inside it.
+template <int D>
+double box_distance(const Grid<D>& g, const std::array<double, D>& x, const std::array<double, D>& c) {
+    double e = 0;
+    for (int d = 0; d < D; ++d) {
+        double dx = c[d] - x[d];
+        if (g.periodic[d]) dx -= g.length(d) * std::round(dx / g.length(d));
+        const double out = std::abs(dx) - 0.5 * g.h[d];
+        if (out > 0) e += out * out;
+    }
+    return std::sqrt(e);
+}
+
 template <int D>
 RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, const std::type_identity_t<GhostRules<D>>& rules,
                             const RedistanceOptions& opt) {
@@ -630,13 +643,15 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                                 const auto& sc = cells.seed[std::size_t(s2)];
                                 const double e = CutCells<D>::dist2(g, i, sc);
                                 if (e > reach2) continue;
-                                cand.emplace_back(std::sqrt(e), s2);
+                                cand.emplace_back(box_distance<D>(g, x, sc), s2);
                             }
-                            // nearest first; a cell whose centre is farther than the best distance
-                            // plus its half-diagonal cannot hold a closer point
+                            // nearest box first; a cell whose box is farther than the best
+                            // distance cannot hold a closer point (its circumscribed circle,
+                            // centre distance − half-diagonal, let 2–4 more cells per node start
+                            // a Newton that came back to the same point)
                             std::sort(cand.begin(), cand.end());
                             for (const auto& [e, s2] : cand) {
-                                if (found && e - slack > dist) break;
+                                if (found && e > dist) break;
                                 try_seed(s2);
                             }
                         }
