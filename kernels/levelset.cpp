@@ -402,15 +402,54 @@ struct CutCells {
         }
         return false;
     }
+    /// The seed of the cut cell holding y, else of the cut cell among its neighbours whose centre
+    /// is nearest to y (−1 if none): the part of the interface a closest point y lies on.
+    int seed_near(const Grid<D>& g, const std::array<double, D>& y) const {
+        Index<D> base;
+        for (int d = 0; d < D; ++d) {
+            double t = (y[d] - g.lo[d]) / g.h[d];
+            if (g.periodic[d]) t -= g.cells(d) * std::floor(t / g.cells(d));
+            base[d] = std::clamp(int(std::floor(t)), 0, g.periodic[d] ? g.n[d] - 1 : g.n[d] - 2);
+        }
+        if (is_cut(linear<D>(g, base))) return seed_of[linear<D>(g, base)];
+        int best = -1;
+        double best_e = 1e300;
+        for (int m = 0; m < ipow3(); ++m) {
+            Index<D> j = base;
+            int mm = m;
+            bool ok = true;
+            for (int d = 0; d < D; ++d) {
+                j[d] += mm % 3 - 1;
+                mm /= 3;
+                if (g.periodic[d]) j[d] = (j[d] + g.n[d]) % g.n[d];
+                else if (j[d] < 0 || j[d] >= g.n[d] - 1) ok = false;
+            }
+            if (!ok || !is_cut(linear<D>(g, j))) continue;
+            const int s = seed_of[linear<D>(g, j)];
+            double e = 0;
+            for (int d = 0; d < D; ++d) {
+                double dx = seed[std::size_t(s)][d] - y[d];
+                if (g.periodic[d]) dx -= g.length(d) * std::round(dx / g.length(d));
+                e += dx * dx;
+            }
+            if (e < best_e) best_e = e, best = s;
+        }
+        return best;
+    }
 };
 
 } // namespace
 
 /// Restores the area of every component of {φ < 0} after redistancing (2D): nodes are attributed
-/// to the component of their nearest cut cell; φ_new += δ_k there with δ_k = ΔA_k / P_k, twice.
+/// to the component their closest point lies on (foot_seed: the cut cell by it; else, where no
+/// closest point was found, the nearest cut cell); φ_new += δ_k there with δ_k = ΔA_k / P_k.
+/// (The nearest cut cell alone broke ties between two bubbles by scan order: a node halfway
+/// between them got one bubble's δ and its mirror image the other's — B1 without surface
+/// tension, 128×256: 3.2e-3 h of asymmetry at φ = 5.8 h, which the filter then brought to the
+/// interface.)
 template <int D>
 void preserve_component_areas(const Grid<D>& g, const MeshView<D>& phi, int c, const CutCells<D>& cells,
-                              std::vector<real>& fresh, RedistanceReport& r) {
+                              const std::vector<int>& foot_seed, std::vector<real>& fresh, RedistanceReport& r) {
     if constexpr (D == 2) {
         std::vector<int> label;
         const int nc = label_phase(g, phi, c, label);
@@ -432,8 +471,10 @@ void preserve_component_areas(const Grid<D>& g, const MeshView<D>& phi, int c, c
             }
         }
         std::vector<int> node_comp(g.nodes(), -1);
-        for (std::size_t k = 0; k < g.nodes(); ++k)
-            if (cells.nearest[k] >= 0) node_comp[k] = seed_comp[std::size_t(cells.nearest[k])];
+        for (std::size_t k = 0; k < g.nodes(); ++k) {
+            const int sd = foot_seed[k] >= 0 ? foot_seed[k] : cells.nearest[k];
+            if (sd >= 0) node_comp[k] = seed_comp[std::size_t(sd)];
+        }
         MeshField<2> work(g, 1, 0);
         auto w = work.view();
         double total0 = 0;
@@ -502,6 +543,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
     std::ptrdiff_t rows = 1;
     for (int d = 1; d < D; ++d) rows *= g.n[d];
     std::vector<real> fresh(g.nodes());
+    std::vector<int> foot_seed(g.nodes(), -1); // per node: the cut cell by its closest point
     struct RowReport {
         std::size_t band = 0, fallback = 0;
         double change = 0;
@@ -584,6 +626,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                         };
                         double dist = 0;
                         bool found = false;
+                        std::array<double, D> best{}; // the closest point found
                         {
                             std::array<double, D> gx;
                             std::array<double, D * D> Hx;
@@ -594,6 +637,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                                 std::array<double, D> y;
                                 for (int d = 0; d < D; ++d) y[d] = x[d] - v * gx[d] / g2;
                                 found = closest(y, dist, &foot);
+                                best = foot;
                             }
                         }
                         back_to_foot = found;
@@ -607,7 +651,8 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                                 if (f2 < 2.25 * h * h) return;
                             }
                             double d2 = 0;
-                            if (closest(y, d2) && (!found || d2 < dist)) dist = d2, found = true;
+                            std::array<double, D> at;
+                            if (closest(y, d2, &at) && (!found || d2 < dist)) dist = d2, found = true, best = at;
                         };
                         {
                             // Then every cut cell that can hold the closest point (centre within the
@@ -657,6 +702,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                         }
                         if (found) {
                             out = sign * std::min(dist, band);
+                            foot_seed[lin] = cells.seed_near(g, best);
                         } else {
                             // the seed distance bounds the true one from above to within a cell;
                             // beyond the band both are clipped to it, and that is no failure
@@ -673,7 +719,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
     RedistanceReport r;
     for (const auto& x : rr) r.band_nodes += x.band, r.fallback += x.fallback, r.max_change = std::max(r.max_change, x.change);
     if constexpr (D == 2) {
-        if (opt.preserve_area) preserve_component_areas(g, phi, c, cells, fresh, r);
+        if (opt.preserve_area) preserve_component_areas(g, phi, c, cells, foot_seed, fresh, r);
     }
     for_each_row<D>(g.n, [&](const Index<D>& row) {
         const std::size_t lin = linear<D>(g, row);

@@ -54,11 +54,12 @@ TEST(BubblesMerge, SurfaceTensionAreaAndSymmetryBeforeTheMerger) {
     EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
 }
 
-TEST(BubblesMerge, WithoutSurfaceTensionTheAreaHolds) {
-    // No surface tension: the lower bubble pierces the upper one at t ≈ 0.42 and the pair rolls
-    // up. The area is held as above; the symmetry is not asserted: the film between the bubbles
-    // thins to a cell before it breaks, and the closest points inside it have two nearly
-    // equidistant candidates (measured 5.3e-3 before the merger; docs/bubbles.md).
+TEST(BubblesMerge, WithoutSurfaceTensionTheAreaAndSymmetryHold) {
+    // No surface tension: the lower bubble pierces the upper one at t ≈ 0.44 and the pair rolls
+    // up. The area is held as above, and the symmetry too: the redistancing's area restoration
+    // attributes each node to the bubble its closest point lies on (by its nearest cut cell
+    // instead, a node halfway between the bubbles and its mirror image got different bubbles'
+    // shifts: 5.4e-3 before the merger).
     const auto r = run_scene("drivers/scenes/two_bubbles_no_tension.toml",
                              {"mesh.cells=[64, 128]", "time.end=0.6", "output.pictures=[]", "output.fields=[]"});
     const double tm = r.metric("t_merge"), area = r.metric("max_area_drift"), fix = r.metric("area_correction_max_cells");
@@ -72,6 +73,7 @@ TEST(BubblesMerge, WithoutSurfaceTensionTheAreaHolds) {
     EXPECT_LE(area, 1e-3); // measured 9.9e-13
     EXPECT_LE(each, 1e-3); // each bubble: measured 8e-13
     EXPECT_LE(fix, 0.05);  // measured 0.008
+    EXPECT_LE(r.metric("max_asymmetry_before_merge"), 1e-8); // the bound; measured 8.0e-11
     EXPECT_GE(r.metric("density_min"), 0.02 - 1e-12);
     EXPECT_LE(r.metric("density_max"), 1.0 + 1e-12);
 }
