@@ -8,7 +8,9 @@ hysing_case2.toml at the meshes of --case2 (2 threads; none with --case2 without
 --out (default docs/results/bubbles):
 
   hysing.csv          one row per run: case, N, min circularity, max rise velocity, y_c(3) and their
-                      relative errors against the MooNMD reference (case 1), the RMS of the three
+                      relative errors against the MooNMD series (case 1), whether the run beats the
+                      VOF point (both errors below the smallest its 4-digit values allow, in less
+                      than its 40 s), the RMS of the three
                       curves, area drift, the area correction's total, steps, wall seconds, and the
                       share of the run in each phase (where the time goes)
   hysing_series.png   circularity, y_c and v_c against t for every mesh of case 1, the reference
@@ -35,8 +37,20 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import ROOT, read_csv, run  # noqa: E402
 
 REF = os.path.join(os.path.dirname(ROOT), "shared", "reference", "hysing_case1_moonmd.txt")
-# MooNMD (Hysing et al. 2009, case 1): min circularity, max rise velocity, y_c(3)
-REF_VALUES = {"min_circularity": 0.9013, "max_rise_velocity": 0.2417, "yc_final": 1.0818}
+# The issue's comparison: a quadtree VOF code, case 1 at h = 1/128 on one core of this machine,
+# its values given to four digits (± 0.00005: ± 0.021 % of v_c, ± 0.005 % of y_c).
+VOF = {"max_rise_velocity": 0.2418, "yc_final": 1.0809, "wall_s": 40.0}
+VOF_ROUNDING = 0.00005
+
+
+def reference_values():
+    """MooNMD (Hysing et al. 2009, case 1) from the reference series itself: min circularity, max rise
+    velocity and y_c at t = 3 (linear between the samples around it). BENCHMARKS.md rounds them to
+    0.9013, 0.2417, 1.0818; at the 0.05 % level where pmflow and the VOF code differ the rounding of
+    0.24166 to 0.2417 alone is 0.014 %, so the errors are taken against the series."""
+    d = np.loadtxt(REF)
+    return {"min_circularity": float(d[:, 2].min()), "max_rise_velocity": float(d[:, 4].max()),
+            "yc_final": float(np.interp(3.0, d[:, 0], d[:, 3]))}
 PHASES = ["projection", "sources", "redistance", "biot_savart", "geometry", "curvature", "viscosity", "velocity",
           "p2m", "m2p", "remesh", "push", "filter", "area", "regrid", "diagnostics"]
 
@@ -61,6 +75,15 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     jobs = [("hysing_case1", n, a.threads) for n in a.meshes] + [("hysing_case2", n, 2) for n in a.case2]
     rows, runs = [], []
+    REF_VALUES = reference_values()
+    vof_err = {k: VOF[k] / REF_VALUES[k] - 1 for k in ("max_rise_velocity", "yc_final")}
+    # the VOF code's smallest error its rounded values allow: pmflow beats it only below that
+    vof_best = {k: max(abs(VOF[k] - REF_VALUES[k]) - VOF_ROUNDING, 0.0) / REF_VALUES[k] for k in vof_err}
+    print("reference (MooNMD series): min c {min_circularity:.7f}, max v_c {max_rise_velocity:.7f}, "
+          "y_c(3) {yc_final:.6f}".format(**REF_VALUES))
+    print(f"VOF quadtree, 1/128, {VOF['wall_s']:.0f} s: max v_c {VOF['max_rise_velocity']} "
+          f"({vof_err['max_rise_velocity']:+.3%}, at least {vof_best['max_rise_velocity']:.3%} given its rounding), "
+          f"y_c(3) {VOF['yc_final']} ({vof_err['yc_final']:+.3%}, at least {vof_best['yc_final']:.3%})")
     for scene, n, threads in jobs:
         out = os.path.join(a.runs, f"{scene}_{n}")
         if a.replot:
@@ -80,13 +103,18 @@ def main():
             row[k] = m.get(k, "")
         row.update({"area_drift": m["max_area_drift"], "area_correction_sum": m.get("area_correction_sum", 0.0),
                     "steps": s.get("steps", ""), "wall_s": round(wall, 2)})
+        # the issue's bar: at least the VOF code's accuracy on both quantities (whatever its
+        # rounded values hide), in less time
+        row["beats_vof"] = (scene == "hysing_case1" and wall < VOF["wall_s"]
+                            and all(abs(row[f"{k}_rel_error"]) < e for k, e in vof_best.items()))
         for p in PHASES:
             row[f"share_{p}"] = round(phases.get(p, 0.0) / total, 4)
         rows.append(row)
         runs.append((scene, n, out))
         top = sorted(phases.items(), key=lambda kv: -kv[1])[:4]
-        err = (f"  errors {row['min_circularity_rel_error']:+.2%} {row['max_rise_velocity_rel_error']:+.2%} "
-               f"{row['yc_final_rel_error']:+.2%}" if scene == "hysing_case1" else "")
+        err = (f"  errors {row['min_circularity_rel_error']:+.3%} {row['max_rise_velocity_rel_error']:+.3%} "
+               f"{row['yc_final_rel_error']:+.3%}{'  beats the VOF point' if row['beats_vof'] else ''}"
+               if scene == "hysing_case1" else "")
         print(f"{scene} 1/{n:<4d} {threads}T  min c {m['min_circularity']:.4f}  max v_c {m['max_rise_velocity']:.4f}  "
               f"y_c(3) {m['yc_final']:.4f}{err}  {wall:6.1f} s  ("
               + ", ".join(f"{k} {v / total:.0%}" for k, v in top) + ")", flush=True)
