@@ -163,6 +163,7 @@ FftPlan FftPlan::dft_rows(int n, int howmany, FftRigour rigour) {
 
 void FftPlan::execute_dft(Complex* in, Complex* out) const {
     require(m_plan && m_kind == 3, "FftPlan::execute_dft", "not a complex DFT plan");
+    require(in != out, "FftPlan::execute_dft", "planned out of place: in and out must differ");
     fftw_execute_dft(static_cast<fftw_plan>(m_plan), reinterpret_cast<fftw_complex*>(in), reinterpret_cast<fftw_complex*>(out));
 }
 

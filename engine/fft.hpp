@@ -81,8 +81,9 @@ class FftPlan {
 /// imaginary part. An odd real sequence has an imaginary spectrum (Z = −iY) and an even one a
 /// real spectrum (Z = Y), so both rows' transforms are read off the parts of the one complex
 /// spectrum, with no separation step. FFTW's own r2r pads each row to a real DFT of the same
-/// extended length and allocates its buffer on every execution: the rows of a 255×127 DST-I
-/// take 111 µs there against ~55 µs here (bench_solvers fft/2d/.../dst1 has both).
+/// extended length and allocates its buffer on every execution: the x-rows of a 127 × 255 DST-I
+/// (x × y) take 111 µs there against ~55 µs here (bench_solvers fft/2d/127x255/dst1/{rows,fftw}
+/// time the whole 2D pair).
 /// Not reentrant: one execution at a time per object (it owns its work buffers).
 class RowTransform {
   public:
@@ -114,7 +115,7 @@ class RowTransform2D {
     RowTransform2D(std::array<R2RKind, 2> kinds, std::array<int, 2> n, FftRigour rigour = FftRigour::estimate);
     /// in: n_x × n_y, x fastest; out: the spectrum, y fastest (may be in).
     void forward(const double* in, double* out) const;
-    /// in: a spectrum, y fastest (overwritten); out: n_x × n_y, x fastest. in ≠ out.
+    /// in: a spectrum, y fastest (overwritten); out: n_x × n_y, x fastest. in and out must not overlap.
     void backward(double* in, double* out) const;
     std::size_t size() const noexcept { return std::size_t(m_n[0]) * std::size_t(m_n[1]); }
 

@@ -104,8 +104,9 @@ double sample(const Grid<D>& g, const MeshView<D>& v, int c, const std::array<do
     std::array<double, D> gs{};
     std::array<double, D * D> hs{};
     if constexpr (D == 2) {
-        // separable: per stencil row the x-sums of f with w, w′, w″, then the y-weights (the
-        // same products as below, ~5× fewer operations; the redistancing's Newton calls this)
+        // separable: per stencil row the x-sums of f with w, w′, w″, then the y-weights
+        // (mathematically the same sums as below, in another order; ~5× fewer operations; the
+        // redistancing's Newton calls this)
         for (int ky = 0; ky < W; ++ky) {
             const real* f = base + std::ptrdiff_t(j0[1] + ky) * v.stride[1] + std::ptrdiff_t(j0[0]) * v.stride[0];
             double r0 = 0, r1 = 0, r2 = 0;
@@ -402,8 +403,25 @@ struct CutCells {
         }
         return false;
     }
+    /// Σ over the corners of the cut cell of seed s of ±φ per axis (+ on the upper face): the
+    /// direction of ∇φ across the cell, up to a positive factor.
+    std::array<double, D> corner_gradient(const Grid<D>& g, const MeshView<D>& phi, int c, int s) const {
+        Index<D> base;
+        for (int d = 0; d < D; ++d) base[d] = int(std::floor((seed[std::size_t(s)][d] - g.lo[d]) / g.h[d]));
+        std::array<double, D> gr{};
+        for (int m = 0; m < (1 << D); ++m) {
+            Index<D> j = base;
+            for (int d = 0; d < D; ++d)
+                if (m >> d & 1) j[d] = g.periodic[d] ? (j[d] + 1) % g.n[d] : j[d] + 1;
+            const double v = phi.at(c, j);
+            for (int d = 0; d < D; ++d) gr[d] += (m >> d & 1) ? v / g.h[d] : -v / g.h[d];
+        }
+        return gr;
+    }
     /// The seed of the cut cell holding y, else of the cut cell among its neighbours whose centre
-    /// is nearest to y (−1 if none): the part of the interface a closest point y lies on.
+    /// is nearest to y (−1 if none): the part of the interface a closest point y lies on. Ties
+    /// (equal centre distances, y on a cell face) go by scan order; they need y exactly halfway
+    /// between two cut cells of different components.
     int seed_near(const Grid<D>& g, const std::array<double, D>& y) const {
         Index<D> base;
         for (int d = 0; d < D; ++d) {
@@ -579,6 +597,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                         ++rep.band;
                         const double seed_dist = std::sqrt(cells.d2[lin]);
                         std::array<double, D> foot{}; // the projection start's closest point
+                        std::array<double, D> g_last{}, g_foot{}; // ∇φ at Newton's last iterate, at the foot
                         bool back_to_foot = false;
                         auto closest = [&](std::array<double, D> y, double& dist, std::array<double, D>* at = nullptr) {
                             double lambda = 0;
@@ -587,6 +606,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                                 std::array<double, D> gy;
                                 std::array<double, D * D> Hy;
                                 const double v = sample_extended<S, D>(g, phi, c, y, gy, Hy);
+                                g_last = gy;
                                 if (it == 0) {
                                     double g2 = 0, xg = 0;
                                     for (int d = 0; d < D; ++d) g2 += gy[d] * gy[d], xg += (x[d] - y[d]) * gy[d];
@@ -608,7 +628,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                                 const double lim = step2 > h * h ? h / std::sqrt(step2) : 1.0;
                                 for (int d = 0; d < D; ++d) y[d] += lim * r[d];
                                 lambda += lim * r[D];
-                                if (back_to_foot) { // a later start that returns to the foot found first
+                                if (back_to_foot && step2 < 0.25 * h * h) { // a later start converging to the foot found first
                                     double f2 = 0;
                                     for (int d = 0; d < D; ++d) f2 += (y[d] - foot[d]) * (y[d] - foot[d]);
                                     if (f2 < 1e-2 * h * h) return false;
@@ -637,7 +657,7 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                                 std::array<double, D> y;
                                 for (int d = 0; d < D; ++d) y[d] = x[d] - v * gx[d] / g2;
                                 found = closest(y, dist, &foot);
-                                best = foot;
+                                best = foot, g_foot = g_last;
                             }
                         }
                         back_to_foot = found;
@@ -645,10 +665,17 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                             std::array<double, D> y = cells.seed[std::size_t(s2)];
                             for (int d = 0; d < D; ++d) // the image of the seed nearest to x
                                 if (g.periodic[d]) y[d] = x[d] - (x[d] - y[d] - g.length(d) * std::round((x[d] - y[d]) / g.length(d)));
-                            if (back_to_foot) { // a cell by the foot leads back to it: skip it
+                            if (back_to_foot) { // a cell by the foot, facing the same way, leads back to it: skip it
                                 double f2 = 0;
                                 for (int d = 0; d < D; ++d) f2 += (y[d] - foot[d]) * (y[d] - foot[d]);
-                                if (f2 < 2.25 * h * h) return;
+                                if (f2 < 2.25 * h * h) {
+                                    // the cell's own ∇φ (its corners): across a film thinner than
+                                    // 1.5 h the other side faces the other way and stays a start
+                                    const auto gc = cells.corner_gradient(g, phi, c, s2);
+                                    double dot = 0;
+                                    for (int d = 0; d < D; ++d) dot += gc[d] * g_foot[d];
+                                    if (dot > 0) return;
+                                }
                             }
                             double d2 = 0;
                             std::array<double, D> at;
@@ -658,8 +685,9 @@ RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, con
                             // Then every cut cell that can hold the closest point (centre within the
                             // seed distance + 2 half-diagonals) is a start, nearest first, and the
                             // smallest distance wins; a start within 1.5 h of the projection's
-                            // foot is skipped, and one whose Newton comes back to the foot (within
-                            // h/10) stops there (B2 at 1/64: 37 % fewer Newton iterations, the
+                            // foot whose cell faces the same way is skipped, and one whose Newton
+                            // comes back to the foot (within h/10, once its steps are below h/2)
+                            // stops there (B2 at 1/64: 37 % fewer Newton iterations, the
                             // same metrics to the last digit printed). Near a medial axis
                             // (bubble centres, the film between two bubbles, a thin skirt) the other
                             // nearly equidistant parts of the interface are among the starts, so

@@ -88,7 +88,8 @@ struct RedistanceOptions {
     double band = 8;                       ///< φ is clipped at ± band cells
     double newton_band = 64;               ///< closest points for |φ|/|∇φ| < min(this, band) cells; farther
                                            ///< nodes keep |φ| clamped into [newton_band, band] cells
-    int max_iterations = 24;               ///< Newton steps per start (B2: 99.8 % of the converged ones take ≤ 20)
+    int max_iterations = 24;               ///< Newton steps per start (was 50; B2 at 1/64: 99.8 % of the
+                                           ///< converged starts take ≤ 20, and no node falls back)
     double tolerance = 1e-10;              ///< Newton stop: |step| < tolerance·h
     bool preserve_area = false;            ///< 2D: restore the area of each component of {φ < 0}
 };

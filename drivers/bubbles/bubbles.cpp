@@ -468,7 +468,12 @@ class Bubbles final : public Simulation {
             m_warm.clear(), m_last_slot = -1;
             if (c.has("bubbles.warm_counts")) {
                 const auto counts = c.get<double>("bubbles.warm_counts");
-                m_last_slot = int(counts.at(0));
+                require(!counts.empty() && counts[0] >= -1 && counts[0] < double(counts.size()) - 1, "bubbles checkpoint",
+                        "bubbles.warm_counts: ", counts.size(), " values, last slot ", counts.empty() ? 0.0 : counts[0],
+                        " (a slot index below the number of slots, or -1)");
+                for (std::size_t k = 1; k < counts.size(); ++k)
+                    require(counts[k] >= 0, "bubbles checkpoint", "bubbles.warm_counts: slot ", k - 1, " has count ", counts[k]);
+                m_last_slot = int(counts[0]);
                 m_warm.resize(counts.size() - 1);
                 for (std::size_t k = 0; k < m_warm.size(); ++k) {
                     WarmStart& ws = m_warm[k];
@@ -806,7 +811,9 @@ class Bubbles final : public Simulation {
     /// whose sources follow two transports: B2 at 1/64, PCG iterations per solve 8.7 / 4.2 /
     /// 8.9 / 3.6 by slot against 5.7 / 3.2 / 3.7 / 3.4 with this guess (mean 6.3 → 4.0).
     void warm_start() {
-        if (m_warm_slot < 0 || m_last_slot < 0 || std::size_t(m_warm_slot) >= m_warm.size()) return;
+        if (m_warm_slot < 0 || m_last_slot < 0 || std::size_t(m_warm_slot) >= m_warm.size() ||
+            std::size_t(m_last_slot) >= m_warm.size())
+            return;
         WarmStart& b = m_warm[std::size_t(m_warm_slot)];
         WarmStart& a = m_warm[std::size_t(m_last_slot)];
         if (b.count < 1 || a.count < 2) return;

@@ -334,3 +334,32 @@ TEST(LevelSet, RedistanceKeepsAMirrorSymmetricFieldSymmetric) {
                 rep.fallback);
     EXPECT_LE(asym, 1e-9 * g.h[0]); // the perturbation, round-off and the Newton stop (1e-10 h)
 }
+
+TEST(LevelSet, RedistanceAcrossAFilmOneCellThin) {
+    // Two circles 1.2 h apart (B1 just before its merger), φ stretched away from a distance
+    // (×(1 + 2(x − ½)²)(1 + 0.4 (y − ½))): the nodes in the film between them must get the distance
+    // to the nearer circle, to the interpolant's error at the kink of the medial axis. (The
+    // redistancing skips the starts by the first foot found only where their cut cell faces the
+    // same way, so that the far side of a film stays a start. This field does not isolate that
+    // rule: its first feet all land on the near side, and it passes without the rule too.)
+    const Grid<2> g = box(64);
+    const double h = g.h[0], R = 0.2, gap = 1.2 * h;
+    const double c1 = 0.5 - R - 0.5 * gap, c2 = 0.5 + R + 0.5 * gap;
+    auto exact = [&](double x, double y) { return std::min(circle(x, y, 0.5, c1, R), circle(x, y, 0.5, c2, R)); };
+    MeshField<2> m(g, 1, 4);
+    fill(g, m, [&](double x, double y) {
+        return std::clamp(exact(x, y), -8 * h, 8 * h) * (1 + 2 * (x - 0.5) * (x - 0.5)) * (1 + 0.4 * (y - 0.5));
+    });
+    const auto rep = redistance<2>(g, m.view(), 0, ghost_rules(g, Ghost::even));
+    double err = 0;
+    int film = 0;
+    for_each_node<2>(g.n, [&](const Index<2>& i) {
+        const double x = g.x(0, i[0]), y = g.x(1, i[1]);
+        if (std::abs(y - 0.5) > 3 * h || std::abs(x - 0.5) > 0.12) return; // the film and its edges
+        ++film;
+        err = std::max(err, std::abs(m.at(0, i) - exact(x, y)));
+    });
+    std::printf("  film: %d nodes, max |φ − distance| %.3f h (fallbacks %zu)\n", film, err / h, rep.fallback);
+    EXPECT_GT(film, 50);
+    EXPECT_LE(err, 0.1 * h); // measured 0.085 h: the interpolant's zero level against the circles
+}

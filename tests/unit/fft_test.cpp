@@ -67,3 +67,37 @@ TEST(RowTransform, RejectsOtherKindsAndEmptyShapes) {
     EXPECT_THROW(pmf::RowTransform(R2RKind::dct1, 1, 2), pmf::Error);
     EXPECT_THROW(pmf::RowTransform(R2RKind::dst1, 8, 0), pmf::Error);
 }
+
+TEST(RowTransform2D, MatchesFftwsTwoDimensionalPlanForEveryPairOfKinds) {
+    // forward: the spectrum y fastest, equal to FFTW's 2D r2r plan of the same kinds (x fastest)
+    // up to the transpose; backward(forward(x)) = c_x c_y x.
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> U(-1, 1);
+    for (R2RKind kx : {R2RKind::dst1, R2RKind::dct1})
+        for (R2RKind ky : {R2RKind::dst1, R2RKind::dct1})
+            for (auto [nx, ny] : {std::pair{2, 3}, std::pair{7, 4}, std::pair{15, 31}}) {
+                SCOPED_TRACE(testing::Message() << int(kx) << " " << int(ky) << " " << nx << "x" << ny);
+                const std::array<int, 2> n = {nx, ny};
+                const std::array<R2RKind, 2> k = {kx, ky};
+                pmf::AlignedBuffer<double> x(std::size_t(nx) * ny), ref(x.size()), spec(x.size()), back(x.size());
+                for (std::size_t i = 0; i < x.size(); ++i) x[i] = U(rng);
+                pmf::AlignedBuffer<double> in = x; // FFTW may not keep its input
+                pmf::FftPlan::r2r(n, k).execute_r2r(in.data(), ref.data());
+                const pmf::RowTransform2D t(k, n);
+                t.forward(x.data(), spec.data());
+                double scale = 0, err = 0;
+                for (int j = 0; j < ny; ++j)
+                    for (int i = 0; i < nx; ++i) {
+                        const double r = ref[std::size_t(j) * nx + i];
+                        scale = std::max(scale, std::abs(r));
+                        err = std::max(err, std::abs(spec[std::size_t(i) * ny + j] - r));
+                    }
+                EXPECT_LE(err, 1e-13 * scale);
+                t.backward(spec.data(), back.data());
+                const double c = (kx == R2RKind::dst1 ? 2.0 * (nx + 1) : 2.0 * (nx - 1)) *
+                                 (ky == R2RKind::dst1 ? 2.0 * (ny + 1) : 2.0 * (ny - 1));
+                double b = 0;
+                for (std::size_t i = 0; i < x.size(); ++i) b = std::max(b, std::abs(back[i] / c - x[i]));
+                EXPECT_LE(b, 1e-14 * (nx + ny));
+            }
+}
