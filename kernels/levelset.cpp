@@ -380,15 +380,19 @@ struct CutCells {
         }
         return e;
     }
-    /// True when y lies in a cut cell or one of its neighbours (the zero level of the
-    /// interpolant there is a genuine crossing of the nodal φ, not an oscillation of it).
-    bool near_cut(const Grid<D>& g, std::array<double, D> y) const {
+    /// The cell holding y (periodic axes wrapped; others may be −1 or n − 1 just outside).
+    Index<D> cell_of(const Grid<D>& g, const std::array<double, D>& y) const {
         Index<D> base;
         for (int d = 0; d < D; ++d) {
             double t = (y[d] - g.lo[d]) / g.h[d];
             if (g.periodic[d]) t -= g.cells(d) * std::floor(t / g.cells(d));
             base[d] = int(std::floor(t));
         }
+        return base;
+    }
+    /// f(seed) for every cut cell of the 3^D block around cell `base`, until f returns true.
+    template <class F>
+    bool any_cut_around(const Grid<D>& g, const Index<D>& base, F&& f) const {
         for (int m = 0; m < ipow3(); ++m) {
             Index<D> j = base;
             int mm = m;
@@ -399,9 +403,14 @@ struct CutCells {
                 if (g.periodic[d]) j[d] = (j[d] + g.n[d]) % g.n[d];
                 else if (j[d] < 0 || j[d] >= g.n[d] - 1) ok = false;
             }
-            if (ok && is_cut(linear<D>(g, j))) return true;
+            if (ok && is_cut(linear<D>(g, j)) && f(seed_of[linear<D>(g, j)])) return true;
         }
         return false;
+    }
+    /// True when y lies in a cut cell or one of its neighbours (the zero level of the
+    /// interpolant there is a genuine crossing of the nodal φ, not an oscillation of it).
+    bool near_cut(const Grid<D>& g, std::array<double, D> y) const {
+        return any_cut_around(g, cell_of(g, y), [](int) { return true; });
     }
     /// Σ over the corners of the cut cell of seed s of ±φ per axis (+ on the upper face): the
     /// direction of ∇φ across the cell, up to a positive factor.
@@ -423,27 +432,13 @@ struct CutCells {
     /// (equal centre distances, y on a cell face) go by scan order; they need y exactly halfway
     /// between two cut cells of different components.
     int seed_near(const Grid<D>& g, const std::array<double, D>& y) const {
-        Index<D> base;
-        for (int d = 0; d < D; ++d) {
-            double t = (y[d] - g.lo[d]) / g.h[d];
-            if (g.periodic[d]) t -= g.cells(d) * std::floor(t / g.cells(d));
-            base[d] = std::clamp(int(std::floor(t)), 0, g.periodic[d] ? g.n[d] - 1 : g.n[d] - 2);
-        }
-        if (is_cut(linear<D>(g, base))) return seed_of[linear<D>(g, base)];
+        const Index<D> base = cell_of(g, y);
+        bool inside = true;
+        for (int d = 0; d < D; ++d) inside = inside && base[d] >= 0 && base[d] < (g.periodic[d] ? g.n[d] : g.n[d] - 1);
+        if (inside && is_cut(linear<D>(g, base))) return seed_of[linear<D>(g, base)];
         int best = -1;
         double best_e = 1e300;
-        for (int m = 0; m < ipow3(); ++m) {
-            Index<D> j = base;
-            int mm = m;
-            bool ok = true;
-            for (int d = 0; d < D; ++d) {
-                j[d] += mm % 3 - 1;
-                mm /= 3;
-                if (g.periodic[d]) j[d] = (j[d] + g.n[d]) % g.n[d];
-                else if (j[d] < 0 || j[d] >= g.n[d] - 1) ok = false;
-            }
-            if (!ok || !is_cut(linear<D>(g, j))) continue;
-            const int s = seed_of[linear<D>(g, j)];
+        any_cut_around(g, base, [&](int s) {
             double e = 0;
             for (int d = 0; d < D; ++d) {
                 double dx = seed[std::size_t(s)][d] - y[d];
@@ -451,7 +446,8 @@ struct CutCells {
                 e += dx * dx;
             }
             if (e < best_e) best_e = e, best = s;
-        }
+            return false;
+        });
         return best;
     }
 };
