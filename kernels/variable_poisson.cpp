@@ -122,13 +122,22 @@ struct FastInverse {
     }
 
     /// out[co] = (−L_1)⁻¹ f[cf] on the interior (0 on Dirichlet walls; the zero mode removed).
-    void solve(const MeshView<D>& f, int cf, const MeshView<D>& out, int co) {
+    /// With `scale` (component cs of it, s): out = (−L_1)⁻¹(s f), then out ← −out·s if `negate`
+    /// (the preconditioner's two diagonal scalings, in the copies in and out of the transform
+    /// buffer rather than in passes of their own; the same operations, so the same bits).
+    void solve(const MeshView<D>& f, int cf, const MeshView<D>& out, int co, const MeshView<D>* scale = nullptr, int cs = 0,
+               bool negate = false) {
         for_each_row<D>(tn, [&](const Index<D>& r) {
             Index<D> src = r;
             std::size_t dst = 0, st = 1;
             for (int d = 0; d < D; ++d) src[d] += from[d], dst += std::size_t(r[d]) * st, st *= std::size_t(tn[d]);
             const real* p = f.comp(cf) + f.offset(src);
-            for (int i = 0; i < tn[0]; ++i) a[dst + std::size_t(i)] = p[i];
+            if (scale) {
+                const real* sv = scale->comp(cs) + scale->offset(src);
+                for (int i = 0; i < tn[0]; ++i) a[dst + std::size_t(i)] = real(p[i] * sv[i]);
+            } else {
+                for (int i = 0; i < tn[0]; ++i) a[dst + std::size_t(i)] = p[i];
+            }
         });
         const std::ptrdiff_t n = std::ptrdiff_t(b.size());
         if (by_rows) {
@@ -145,17 +154,22 @@ struct FastInverse {
         }
         for_each_row<D>(grid.n, [&](const Index<D>& r) {
             real* q = out.comp(co) + out.offset(r);
+            const real* sv = scale ? scale->comp(cs) + scale->offset(r) : nullptr;
+            auto put = [&](int i, real v) {
+                if (negate) v = -v;
+                q[i] = sv ? v * sv[i] : v;
+            };
             bool wall_row = false;
             for (int d = 1; d < D; ++d)
                 wall_row = wall_row || (bc[d] == PoissonBoundary::dirichlet && (r[d] == 0 || r[d] == grid.n[d] - 1));
             if (wall_row) {
-                for (int i = 0; i < grid.n[0]; ++i) q[i] = 0;
+                for (int i = 0; i < grid.n[0]; ++i) put(i, real(0));
                 return;
             }
             std::size_t src = 0, st = 1;
             for (int d = 1; d < D; ++d) st *= std::size_t(tn[d - 1]), src += std::size_t(r[d] - from[d]) * st;
             const int i0 = from[0], i1 = from[0] + tn[0];
-            for (int i = 0; i < grid.n[0]; ++i) q[i] = (i >= i0 && i < i1) ? real(a[src + std::size_t(i - i0)]) : real(0);
+            for (int i = 0; i < grid.n[0]; ++i) put(i, (i >= i0 && i < i1) ? real(a[src + std::size_t(i - i0)]) : real(0));
         });
     }
 };
@@ -166,7 +180,7 @@ struct VariablePoisson<D>::Impl {
     std::array<PoissonBoundary, D> bc;
     VariablePoissonOptions opt;
     FastInverse<D> fft; // inverts −L_1
-    MeshField<D> work;  // 0 b, 1 x, 2 r, 3 z, 4 s, 5 q, 6 scaled r, 7 scaling
+    MeshField<D> work;  // 0 b, 1 x, 2 r, 3 z, 4 s, 5 q, 6 scaling
     std::ptrdiff_t rows = 1;
     mutable std::vector<double> row_sums;
 
@@ -373,34 +387,18 @@ struct VariablePoisson<D>::Impl {
     /// jumps, so that M⁻¹L_β differs from the identity only near them (a tight spectrum for CG).
     void precondition(const MeshView<D>& w, int cr, int cz) {
         const bool sc = opt.scaled && opt.method == VariablePoissonMethod::pcg;
-        if (sc) {
-            for_each_row<D>(grid.n, [&](const Index<D>& r) {
-                const real* a = w.comp(cr) + w.offset(r);
-                const real* sv = w.comp(7) + w.offset(r);
-                real* b = w.comp(6) + w.offset(r);
-                for (int i = 0; i < grid.n[0]; ++i) b[i] = a[i] * sv[i];
-            });
-        }
-        fft.solve(w, sc ? 6 : cr, w, cz);
-        for_each_row<D>(grid.n, [&](const Index<D>& r) {
-            real* z = w.comp(cz) + w.offset(r);
-            const real* sv = w.comp(7) + w.offset(r);
-            if (sc)
-                for (int i = 0; i < grid.n[0]; ++i) z[i] = -z[i] * sv[i];
-            else
-                for (int i = 0; i < grid.n[0]; ++i) z[i] = -z[i];
-        });
+        fft.solve(w, cr, w, cz, sc ? &w : nullptr, 6, true);
         if (!any_dirichlet()) shift(w, cz, mean(w, cz));
     }
 
-    /// s = β̄^{−1/2} per node (component 7 of the work field): β̄ the mean over the node's links
+    /// s = β̄^{−1/2} per node (component 6 of the work field): β̄ the mean over the node's links
     /// (2D of them, one fewer per wall the node sits on), summed axis by axis, upper link first.
     void scaling(const MeshView<D>& beta) {
         auto w = work.view();
         const int n0 = grid.n[0];
         const bool per0 = grid.periodic[0];
         for_each_row<D>(grid.n, [&](const Index<D>& r) {
-            real* sv = w.comp(7) + w.offset(r);
+            real* sv = w.comp(6) + w.offset(r);
             const real* B0 = beta.comp(0) + beta.offset(r);
             std::array<const real*, D> hi{}, lo{};
             int walls = 0;
@@ -518,7 +516,7 @@ VariablePoisson<D>::VariablePoisson(const Grid<D>& grid, const std::array<Poisso
     }
     require(options.max_iterations >= 1, "VariablePoisson", "max_iterations ", options.max_iterations, " (at least 1)");
     m->fft.setup(grid, bc, options.rigour);
-    m->work.reset(grid, 8, 0);
+    m->work.reset(grid, 7, 0);
     for (int d = 1; d < D; ++d) m->rows *= grid.n[d];
 }
 template <int D>
