@@ -809,7 +809,8 @@ class Bubbles final : public Simulation {
     /// else (the first steps, or outside the history) the most recent solution as it is. A linear
     /// extrapolation of the last two solves, whatever their slots, was far off on every even step,
     /// whose sources follow two transports: B2 at 1/64, PCG iterations per solve 8.7 / 4.2 /
-    /// 8.9 / 3.6 by slot against 5.7 / 3.2 / 3.7 / 3.4 with this guess (mean 6.3 → 4.0).
+    /// 8.9 / 3.6 by slot against 5.7 / 3.2 / 3.7 / 3.4 with this guess (temporary per-slot counters;
+    /// the mean, 6.3 → 4.0, is metrics.pressure_iterations_mean).
     void warm_start() {
         if (m_warm_slot < 0 || m_last_slot < 0 || std::size_t(m_warm_slot) >= m_warm.size() ||
             std::size_t(m_last_slot) >= m_warm.size())
