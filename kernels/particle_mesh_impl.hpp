@@ -123,14 +123,14 @@ struct BatchLocation {
     void unwrap(const Geometry<D>& g) {
         for (int d = 0; d < D; ++d) {
             if (g.period[d] == 0) continue;
-            const real ref = cell[d][W / 2] - (d == 0 ? real(W / 2) : real(0));
-            for (int l = 0; l < W; ++l) {
-                const real rel = cell[d][l] - (d == 0 ? real(l) : real(0)) - ref;
-                // Only to cell −1 or n: the footprint then stays inside ghost ≥ reach + 1.
-                const real n = g.period[d], c = cell[d][l];
-                const real k = rel > n / 2 && c == n - 1 ? real(-1) : rel < -n / 2 && c == 0 ? real(1) : real(0);
-                cell[d][l] = c + k * n;
-            }
+            const real n = g.period[d];
+            const Batch<A> c = Batch<A>::load_aligned(cell[d]), zero(real(0));
+            const Batch<A> rel = c - (d == 0 ? simd::iota<A>() : zero) -
+                                 Batch<A>(cell[d][W / 2] - (d == 0 ? real(W / 2) : real(0)));
+            // Only to cell −1 or n: the footprint then stays inside ghost ≥ reach + 1.
+            const Batch<A> k = xsimd::select((rel > Batch<A>(n / 2)) && (c == Batch<A>(n - 1)), Batch<A>(-n),
+                                             xsimd::select((rel < Batch<A>(-n / 2)) && (c == zero), Batch<A>(n), zero));
+            (c + k).store_aligned(cell[d]);
         }
     }
     /// lattice(), after unwrap() if the batch is not one as located (the lanes then stay unwrapped
@@ -157,10 +157,7 @@ struct BatchLocation {
         sp.first_node = 0;
         for (int d = 0; d < D; ++d) {
             const Batch<A> ed = Batch<A>::load_aligned(cell[d]) - (d == 0 ? simd::iota<A>() : Batch<A>(real(0)));
-            alignas(64) real t[W];
-            ed.store_aligned(t);
-            real lo = t[0], hi = t[0];
-            for (int k = 1; k < W; ++k) lo = std::min(lo, t[k]), hi = std::max(hi, t[k]);
+            const real lo = simd::lane_min<A>(ed), hi = simd::lane_max<A>(ed);
             sp.span[d] = int(hi - lo);
             if (sp.span[d] > max_span[d]) return false;
             // Along x the shared footprint starts up to span nodes left of every lane's own (lane
@@ -216,33 +213,37 @@ PMF_INLINE void with_spread_x(const typename BatchLocation<A, S, D>::Spread& sp,
     });
 }
 
-/// Calls f(row offset, row weight) for the (s + span_y)(s + span_z) rows of a spread footprint,
-/// with the blended weights uy, uz of spread_weights.
+/// Calls f(row offset, row weight) for the rows of a footprint with per-axis weights uy, uz (nr_y,
+/// nr_z of them); the weights times *q if q is given (P2M's values, one product per z-weight).
 template <int D, class A, class V, class F>
-PMF_INLINE void for_each_spread_row(int s, const std::array<int, D>& span, const Batch<A>* uy, const Batch<A>* uz,
-                                    const V& v, F&& f) {
+PMF_INLINE void for_each_footprint_row(int nr_y, int nr_z, const Batch<A>* uy, const Batch<A>* uz, const V& v,
+                                       const Batch<A>* q, F&& f) {
     if constexpr (D == 1) {
-        f(std::ptrdiff_t(0), Batch<A>(real(1)));
+        f(std::ptrdiff_t(0), q ? *q : Batch<A>(real(1)));
     } else if constexpr (D == 2) {
-        for (int j = 0; j < s + span[1]; ++j) f(j * v.stride[1], uy[j]);
+        for (int j = 0; j < nr_y; ++j) f(j * v.stride[1], q ? Batch<A>(uy[j] * *q) : uy[j]);
     } else {
-        for (int k = 0; k < s + span[2]; ++k)
-            for (int j = 0; j < s + span[1]; ++j) f(j * v.stride[1] + k * v.stride[2], uy[j] * uz[k]);
+        for (int k = 0; k < nr_z; ++k) {
+            const Batch<A> wz = q ? Batch<A>(uz[k] * *q) : uz[k];
+            for (int j = 0; j < nr_y; ++j) f(j * v.stride[1] + k * v.stride[2], uy[j] * wz);
+        }
     }
 }
 
-/// Calls f(row offset, row weight) for the support^(D-1) rows of a lattice batch.
+/// The (s + span_y)(s + span_z) rows of a spread footprint, with the blended weights uy, uz of
+/// spread_weights.
+template <int D, class A, class V, class F>
+PMF_INLINE void for_each_spread_row(int s, const std::array<int, D>& span, const Batch<A>* uy, const Batch<A>* uz,
+                                    const V& v, F&& f, const Batch<A>* q = nullptr) {
+    for_each_footprint_row<D, A>(s + (D > 1 ? span[D > 1 ? 1 : 0] : 0), s + (D > 2 ? span[D > 2 ? 2 : 0] : 0), uy, uz,
+                                 v, q, f);
+}
+
+/// The support^(D-1) rows of a lattice batch.
 template <class A, class S, int D, class V, class F>
-PMF_INLINE void for_each_row(const BatchLocation<A, S, D>& l, const V& v, F&& f) {
+PMF_INLINE void for_each_row(const BatchLocation<A, S, D>& l, const V& v, F&& f, const Batch<A>* q = nullptr) {
     constexpr int s = S::support;
-    if constexpr (D == 1) {
-        f(std::ptrdiff_t(0), Batch<A>(real(1)));
-    } else if constexpr (D == 2) {
-        for (int j = 0; j < s; ++j) f(j * v.stride[1], l.w[1][j]);
-    } else {
-        for (int k = 0; k < s; ++k)
-            for (int j = 0; j < s; ++j) f(j * v.stride[1] + k * v.stride[2], l.w[1][j] * l.w[2][k]);
-    }
+    for_each_footprint_row<D, A>(s, s, l.w[D > 1 ? 1 : 0], l.w[D > 2 ? 2 : 0], v, q, f);
 }
 
 /// Prefetches, for a lattice batch whose footprint starts at `first`, the mesh line that the batch
@@ -282,12 +283,10 @@ inline void deposit_scalar(const P2MContext<D>& c, const ScalarLocation<A, S, D>
 }
 
 /// One mesh row of W lattice particles: node first + l + k receives wx[k]·wr (lane l), placed by
-/// scatter_row with its full-width tail.
+/// scatter_row_scaled with its full-width tail.
 template <int S, class A>
 PMF_INLINE void deposit_row(real* first, const Batch<A> (&wx)[S], const Batch<A>& wr) {
-    Batch<A> v[S];
-    for (int k = 0; k < S; ++k) v[k] = wx[k] * wr;
-    simd::scatter_row<S, A, true>(first, v);
+    simd::scatter_row_scaled<S, A, true>(first, wx, wr);
 }
 
 /// W lattice particles (or the lanes of one group, `mask`): rows formed in registers.
@@ -300,9 +299,10 @@ PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S
         if (mask) q *= *mask;
         real* const out = c.a.out.comp(f) + base;
         prefetch_next_row<S, D, 1>(out, c.a.out);
-        for_each_row(l, c.a.out, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
-            deposit_row<s, A>(out + row, l.w[0], wr * q);
-        });
+        for_each_row(
+            l, c.a.out,
+            [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE { deposit_row<s, A>(out + row, l.w[0], wr); },
+            &q);
     }
 }
 
@@ -322,10 +322,10 @@ PMF_INLINE void deposit_spread(const P2MContext<D>& c, const BatchLocation<A, S,
         Batch<A> q = Batch<A>::load_unaligned(c.a.values[f] + p);
         if (keep) q *= *keep;
         real* const out = c.a.out.comp(f) + sp.first_node;
-        for_each_spread_row<D, A>(s, sp.span, u[D > 1 ? 1 : 0], u[D > 2 ? 2 : 0], c.a.out,
-                                  [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
-                                      deposit_row<s + SX, A>(out + row, ux, wr * q);
-                                  });
+        for_each_spread_row<D, A>(
+            s, sp.span, u[D > 1 ? 1 : 0], u[D > 2 ? 2 : 0], c.a.out,
+            [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE { deposit_row<s + SX, A>(out + row, ux, wr); },
+            &q);
     }
 }
 

@@ -71,6 +71,36 @@ inline real first_lane(const Batch<A>& v) {
     return t[0];
 }
 
+/// The smallest and the largest lane.
+template <class A>
+PMF_INLINE real lane_min(const Batch<A>& v) {
+    if constexpr (is_avx512<A> && real_is_double<A>) {
+        return _mm512_reduce_min_pd(v);
+    } else if constexpr (is_avx512<A>) {
+        return _mm512_reduce_min_ps(v);
+    } else {
+        alignas(64) real t[width<A>];
+        v.store_aligned(t);
+        real m = t[0];
+        for (int l = 1; l < width<A>; ++l) m = t[l] < m ? t[l] : m;
+        return m;
+    }
+}
+template <class A>
+PMF_INLINE real lane_max(const Batch<A>& v) {
+    if constexpr (is_avx512<A> && real_is_double<A>) {
+        return _mm512_reduce_max_pd(v);
+    } else if constexpr (is_avx512<A>) {
+        return _mm512_reduce_max_ps(v);
+    } else {
+        alignas(64) real t[width<A>];
+        v.store_aligned(t);
+        real m = t[0];
+        for (int l = 1; l < width<A>; ++l) m = t[l] > m ? t[l] : m;
+        return m;
+    }
+}
+
 /// Lane l ← v[l − R] (zeros enter at the bottom).
 template <int R, class A>
 PMF_INLINE Batch<A> slide_up(const Batch<A>& v) {
@@ -217,40 +247,90 @@ template <int S, class A>
 inline constexpr int row_segments_count = (width<A> + S - 1 + width<A> - 1) / width<A>;
 
 /// The W + S − 1 node contributions of W consecutive sources with S weights each, as M segments of
-/// W nodes: node m of the row receives Σ_{l+k=m} v[k][l] (formed in registers by lane slides).
-template <int S, class A>
-PMF_INLINE void row_segments(const Batch<A> (&v)[S], Batch<A> (&o)[row_segments_count<S, A>]) {
+/// W nodes: node m of the row receives Σ_{l+k=m} v_k[l], where term(k) gives v_k and term(k, x)
+/// gives x + v_k (the caller may fuse it: fma(w_k, f, x)).
+///   AVX-512, by Horner's rule in one-lane shifts:
+///     o ← v_{S−1};  o ← shift(o) + v_k for k = S − 2 … 0,
+///   where shift moves the growing row up one lane across its segments (valignq): S − 1 shifts of
+///   ⌈(W + t)/W⌉ segments and S − 1 adds or FMAs. The direct form below takes a slide pair and two
+///   adds per k > 0, and a zero-initialised accumulator: for M'4 at W = 8, 6 shifts + 3 FMAs + 1
+///   product against 6 slides + 6 adds + 4 products.
+///   The chain is S − 1 dependent shift + FMA pairs long: beyond S = 6 (Λ6,4: 8 weights) the rows
+///   of a batch no longer overlap in the out-of-order window and the direct form wins (same-run
+///   minima, p2m/3d/lambda64 68.5 → 74.0 ns with Horner; mp4 8.5 → 7.8).
+///   Elsewhere directly: o = Σ_k slide_k(v_k), a slide costing two shuffles on AVX2.
+template <int S, class A, class Term>
+PMF_INLINE void row_segments_of(Term&& term, Batch<A> (&o)[row_segments_count<S, A>]) {
     constexpr int W = width<A>;
     constexpr int M = row_segments_count<S, A>;
-    for (int m = 0; m < M; ++m) o[m] = Batch<A>(real(0));
-    static_for<S>([&](auto kc) PMF_LAMBDA_INLINE {
-        constexpr int k = decltype(kc)::value;
-        constexpr int q = k / W, r = k % W;
-        if constexpr (r == 0) {
-            o[q] += v[k];
-        } else {
-            o[q] += slide_up<r, A>(v[k]);
-            o[q + 1] += slide_spill<r, A>(v[k]);
-        }
-    });
+    if constexpr (is_avx512<A> && S <= 6) {
+        o[0] = term(std::integral_constant<int, S - 1>{});
+        static_for<S - 1>([&](auto tc) PMF_LAMBDA_INLINE {
+            constexpr int t = decltype(tc)::value + 1;               // this is shift number t
+            constexpr int live = (W + t - 1 + W - 1) / W, grown = (W + t + W - 1) / W; // segments before, after
+            if constexpr (grown > live) o[live] = slide_spill<1, A>(o[live - 1]);
+            static_for<live - 1>([&](auto ic) PMF_LAMBDA_INLINE {
+                constexpr int i = live - 1 - decltype(ic)::value; // top down: o[i − 1] is still unshifted
+                o[i] = window<W - 1, A>(o[i - 1], o[i]);
+            });
+            o[0] = term(std::integral_constant<int, S - 1 - t>{}, slide_up<1, A>(o[0]));
+        });
+    } else {
+        for (int m = 0; m < M; ++m) o[m] = Batch<A>(real(0));
+        static_for<S>([&](auto kc) PMF_LAMBDA_INLINE {
+            constexpr int k = decltype(kc)::value;
+            constexpr int q = k / W, r = k % W;
+            const Batch<A> v = term(kc);
+            if constexpr (r == 0) {
+                o[q] += v;
+            } else {
+                o[q] += slide_up<r, A>(v);
+                o[q + 1] += slide_spill<r, A>(v);
+            }
+        });
+    }
 }
 
-/// Adds the contributions v[k] (k = 0..S−1) of W consecutive sources to nodes base + l + k (node
-/// base + m receives Σ_{l+k=m} v[k][l], m = 0 .. W+S−2), written once per W nodes. With FullTail
-/// the last segment is written at full width (adding zeros past node W+S−2; the caller guarantees
-/// that memory is its own): the next W sources of the row then load exactly what this call stored
-/// and store-to-load forwarding works, where a masked partial store stalls it once per row.
-template <int S, class A, bool FullTail = false>
-PMF_INLINE void scatter_row(real* base, const Batch<A> (&v)[S]) {
+/// The term of row_segments_of for given contributions v_k.
+template <int S, class A>
+PMF_INLINE auto terms_of(const Batch<A> (&v)[S]) {
+    return [&v]<int k>(std::integral_constant<int, k>, auto... x) PMF_LAMBDA_INLINE {
+        if constexpr (sizeof...(x) == 0) return v[k];
+        else return (x + ...) + v[k];
+    };
+}
+
+/// Adds the row of row_segments_of(term) to nodes base + 0 .. W + S − 2 (node base + m receives
+/// Σ_{l+k=m} v_k[l]), written once per W nodes. With FullTail the last segment is written at full
+/// width (adding zeros past node W+S−2; the caller guarantees that memory is its own): the next W
+/// sources of the row then load exactly what this call stored and store-to-load forwarding works,
+/// where a masked partial store stalls it once per row.
+template <int S, class A, bool FullTail, class Term>
+PMF_INLINE void scatter_row_of(real* base, Term&& term) {
     constexpr int W = width<A>;
     constexpr int M = row_segments_count<S, A>;
     Batch<A> o[M];
-    row_segments<S, A>(v, o);
+    row_segments_of<S, A>(term, o);
     static_for<M - 1>([&](auto mc) PMF_LAMBDA_INLINE {
         constexpr int m = decltype(mc)::value;
         add_partial<W, A>(base + m * W, o[m]);
     });
     add_partial<FullTail ? W : W + S - 1 - (M - 1) * W, A>(base + (M - 1) * W, o[M - 1]);
+}
+
+/// scatter_row_of with contributions v_k.
+template <int S, class A, bool FullTail = false>
+PMF_INLINE void scatter_row(real* base, const Batch<A> (&v)[S]) {
+    scatter_row_of<S, A, FullTail>(base, terms_of<S, A>(v));
+}
+
+/// scatter_row_of with contributions w_k · f (products fused into the row's adds).
+template <int S, class A, bool FullTail = false>
+PMF_INLINE void scatter_row_scaled(real* base, const Batch<A> (&w)[S], const Batch<A>& f) {
+    scatter_row_of<S, A, FullTail>(base, [&]<int k>(std::integral_constant<int, k>, auto... x) PMF_LAMBDA_INLINE {
+        if constexpr (sizeof...(x) == 0) return Batch<A>(w[k] * f);
+        else return xsimd::fma(w[k], f, (x + ...));
+    });
 }
 
 } // namespace pmf::kernels::simd
