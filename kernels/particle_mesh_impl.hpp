@@ -214,18 +214,22 @@ PMF_INLINE void with_spread_x(const typename BatchLocation<A, S, D>::Spread& sp,
 }
 
 /// Calls f(row offset, row weight) for the rows of a footprint with per-axis weights uy, uz (nr_y,
-/// nr_z of them); the weights times *q if q is given (P2M's values, one product per z-weight).
+/// nr_z of them); the weights times *q if q is given (P2M's values, one product per z-weight). The
+/// strides are read once, before the caller's stores: the compiler cannot prove that the mesh
+/// stores leave the view be, and would reload them per row.
 template <int D, class A, class V, class F>
 PMF_INLINE void for_each_footprint_row(int nr_y, int nr_z, const Batch<A>* uy, const Batch<A>* uz, const V& v,
                                        const Batch<A>* q, F&& f) {
     if constexpr (D == 1) {
         f(std::ptrdiff_t(0), q ? *q : Batch<A>(real(1)));
     } else if constexpr (D == 2) {
-        for (int j = 0; j < nr_y; ++j) f(j * v.stride[1], q ? Batch<A>(uy[j] * *q) : uy[j]);
+        const std::ptrdiff_t sy = v.stride[1];
+        for (int j = 0; j < nr_y; ++j) f(j * sy, q ? Batch<A>(uy[j] * *q) : uy[j]);
     } else {
+        const std::ptrdiff_t sy = v.stride[1], sz = v.stride[2];
         for (int k = 0; k < nr_z; ++k) {
             const Batch<A> wz = q ? Batch<A>(uz[k] * *q) : uz[k];
-            for (int j = 0; j < nr_y; ++j) f(j * v.stride[1] + k * v.stride[2], uy[j] * wz);
+            for (int j = 0; j < nr_y; ++j) f(j * sy + k * sz, uy[j] * wz);
         }
     }
 }
@@ -239,11 +243,27 @@ PMF_INLINE void for_each_spread_row(int s, const std::array<int, D>& span, const
                                  v, q, f);
 }
 
-/// The support^(D-1) rows of a lattice batch.
-template <class A, class S, int D, class V, class F>
+/// The support^(D-1) rows of a lattice batch; unrolled for P2M (its row is a short chain of
+/// shifts and FMAs ending in stores). M2P keeps the loop: its rows hold NC·support accumulators
+/// and the unrolled form spills them (same-run minima, m2p3/3d/mp4 13.7 → 21.0 ns unrolled).
+template <bool Unroll, class A, class S, int D, class V, class F>
 PMF_INLINE void for_each_row(const BatchLocation<A, S, D>& l, const V& v, F&& f, const Batch<A>* q = nullptr) {
     constexpr int s = S::support;
-    for_each_footprint_row<D, A>(s, s, l.w[D > 1 ? 1 : 0], l.w[D > 2 ? 2 : 0], v, q, f);
+    if constexpr (!Unroll) {
+        for_each_footprint_row<D, A>(s, s, l.w[D > 1 ? 1 : 0], l.w[D > 2 ? 2 : 0], v, q, f);
+    } else if constexpr (D == 1) {
+        f(std::ptrdiff_t(0), q ? *q : Batch<A>(real(1)));
+    } else {
+        const std::ptrdiff_t sy = v.stride[1], sz = D > 2 ? v.stride[D - 1] : 0;
+        simd::static_for<D == 3 ? s : 1>([&](auto kc) PMF_LAMBDA_INLINE {
+            constexpr int k = decltype(kc)::value;
+            const Batch<A> wz = D == 3 ? (q ? Batch<A>(l.w[D - 1][k] * *q) : l.w[D - 1][k]) : (q ? *q : Batch<A>(real(1)));
+            simd::static_for<s>([&](auto jc) PMF_LAMBDA_INLINE {
+                constexpr int j = decltype(jc)::value;
+                f(j * sy + k * sz, D == 3 || q ? Batch<A>(l.w[1][j] * wz) : l.w[1][j]);
+            });
+        });
+    }
 }
 
 /// Prefetches, for a lattice batch whose footprint starts at `first`, the mesh line that the batch
@@ -299,7 +319,7 @@ PMF_INLINE void deposit_lattice(const P2MContext<D>& c, const BatchLocation<A, S
         if (mask) q *= *mask;
         real* const out = c.a.out.comp(f) + base;
         prefetch_next_row<S, D, 1>(out, c.a.out);
-        for_each_row(
+        for_each_row<true>(
             l, c.a.out,
             [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE { deposit_row<s, A>(out + row, l.w[0], wr); },
             &q);
@@ -671,7 +691,7 @@ template <class A, class S, int D>
 PMF_INLINE void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, bool aligned_rows,
                                std::ptrdiff_t base, std::type_identity_t<Batch<A>>* out) {
     for (int f = 0; f < a.ncomp; ++f) prefetch_next_row<S, D, 0>(a.in.comp(f) + base, a.in);
-    gather_at<A, S::support>(a, aligned_rows, base, l.w[0], [&](auto&& g) PMF_LAMBDA_INLINE { for_each_row(l, a.in, g); },
+    gather_at<A, S::support>(a, aligned_rows, base, l.w[0], [&](auto&& g) PMF_LAMBDA_INLINE { for_each_row<false>(l, a.in, g); },
                              out);
 }
 
