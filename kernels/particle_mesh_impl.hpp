@@ -157,7 +157,7 @@ struct BatchLocation {
         sp.first_node = 0;
         for (int d = 0; d < D; ++d) {
             const Batch<A> ed = Batch<A>::load_aligned(cell[d]) - (d == 0 ? simd::iota<A>() : Batch<A>(real(0)));
-            const real lo = simd::lane_min<A>(ed), hi = simd::lane_max<A>(ed);
+            const real lo = simd::lane_extreme<false, A>(ed), hi = simd::lane_extreme<true, A>(ed);
             sp.span[d] = int(hi - lo);
             if (sp.span[d] > max_span[d]) return false;
             // Along x the shared footprint starts up to span nodes left of every lane's own (lane

@@ -71,32 +71,18 @@ inline real first_lane(const Batch<A>& v) {
     return t[0];
 }
 
-/// The smallest and the largest lane.
-template <class A>
-PMF_INLINE real lane_min(const Batch<A>& v) {
+/// The largest lane (Max) or the smallest.
+template <bool Max, class A>
+PMF_INLINE real lane_extreme(const Batch<A>& v) {
     if constexpr (is_avx512<A> && real_is_double<A>) {
-        return _mm512_reduce_min_pd(v);
+        return Max ? _mm512_reduce_max_pd(v) : _mm512_reduce_min_pd(v);
     } else if constexpr (is_avx512<A>) {
-        return _mm512_reduce_min_ps(v);
+        return Max ? _mm512_reduce_max_ps(v) : _mm512_reduce_min_ps(v);
     } else {
         alignas(64) real t[width<A>];
         v.store_aligned(t);
         real m = t[0];
-        for (int l = 1; l < width<A>; ++l) m = t[l] < m ? t[l] : m;
-        return m;
-    }
-}
-template <class A>
-PMF_INLINE real lane_max(const Batch<A>& v) {
-    if constexpr (is_avx512<A> && real_is_double<A>) {
-        return _mm512_reduce_max_pd(v);
-    } else if constexpr (is_avx512<A>) {
-        return _mm512_reduce_max_ps(v);
-    } else {
-        alignas(64) real t[width<A>];
-        v.store_aligned(t);
-        real m = t[0];
-        for (int l = 1; l < width<A>; ++l) m = t[l] > m ? t[l] : m;
+        for (int l = 1; l < width<A>; ++l) m = (Max ? t[l] > m : t[l] < m) ? t[l] : m;
         return m;
     }
 }
