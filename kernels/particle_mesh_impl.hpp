@@ -243,13 +243,15 @@ PMF_INLINE void for_each_spread_row(int s, const std::array<int, D>& span, const
                                  v, q, f);
 }
 
-/// The support^(D-1) rows of a lattice batch; unrolled for P2M (its row is a short chain of
-/// shifts and FMAs ending in stores). M2P keeps the loop: its rows hold NC·support accumulators
-/// and the unrolled form spills them (same-run minima, m2p3/3d/mp4 13.7 → 21.0 ns unrolled).
+/// The support^(D-1) rows of a lattice batch; unrolled for P2M on AVX-512 up to M'4 (its row is
+/// a short chain of shifts and FMAs ending in stores). M2P keeps the loop: its rows hold
+/// NC·support accumulators and the unrolled form spills them (same-run minima, m2p3/3d/mp4
+/// 13.7 → 21.0 ns unrolled). Unrolled for every stencil and ISA, the SSE2 and AVX2 units took
+/// over 30 minutes each to compile with the sanitizers.
 template <bool Unroll, class A, class S, int D, class V, class F>
 PMF_INLINE void for_each_row(const BatchLocation<A, S, D>& l, const V& v, F&& f, const Batch<A>* q = nullptr) {
     constexpr int s = S::support;
-    if constexpr (!Unroll) {
+    if constexpr (!(Unroll && simd::is_avx512<A> && s <= 4)) {
         for_each_footprint_row<D, A>(s, s, l.w[D > 1 ? 1 : 0], l.w[D > 2 ? 2 : 0], v, q, f);
     } else if constexpr (D == 1) {
         f(std::ptrdiff_t(0), q ? *q : Batch<A>(real(1)));
