@@ -214,23 +214,24 @@ PMF_INLINE void with_spread_x(const typename BatchLocation<A, S, D>::Spread& sp,
 }
 
 /// Calls f(row offset, row weight) for the rows of a footprint with per-axis weights uy, uz (nr_y,
-/// nr_z of them); the weights times *q if q is given (P2M's values, one product per z-weight). The
-/// strides are read once, before the caller's stores: the compiler cannot prove that the mesh
-/// stores leave the view be, and would reload them per row.
-template <int D, class A, class V, class F>
-PMF_INLINE void for_each_footprint_row(int nr_y, int nr_z, const Batch<A>* uy, const Batch<A>* uz, const V& v,
+/// nr_z of them: ints, or std::integral_constants to unroll); the weights times *q if q is given
+/// (P2M's values, one product per z-weight). The strides are read once, before the caller's
+/// stores: the compiler cannot prove that the mesh stores leave the view be, and would reload them
+/// per row.
+template <int D, class A, class V, class NY, class NZ, class F>
+PMF_INLINE void for_each_footprint_row(NY nr_y, NZ nr_z, const Batch<A>* uy, const Batch<A>* uz, const V& v,
                                        const Batch<A>* q, F&& f) {
     if constexpr (D == 1) {
         f(std::ptrdiff_t(0), q ? *q : Batch<A>(real(1)));
     } else if constexpr (D == 2) {
         const std::ptrdiff_t sy = v.stride[1];
-        for (int j = 0; j < nr_y; ++j) f(j * sy, q ? Batch<A>(uy[j] * *q) : uy[j]);
+        simd::repeat(nr_y, [&](int j) PMF_LAMBDA_INLINE { f(j * sy, q ? Batch<A>(uy[j] * *q) : uy[j]); });
     } else {
         const std::ptrdiff_t sy = v.stride[1], sz = v.stride[2];
-        for (int k = 0; k < nr_z; ++k) {
+        simd::repeat(nr_z, [&](int k) PMF_LAMBDA_INLINE {
             const Batch<A> wz = q ? Batch<A>(uz[k] * *q) : uz[k];
-            for (int j = 0; j < nr_y; ++j) f(j * sy + k * sz, uy[j] * wz);
-        }
+            simd::repeat(nr_y, [&](int j) PMF_LAMBDA_INLINE { f(j * sy + k * sz, uy[j] * wz); });
+        });
     }
 }
 
@@ -251,21 +252,11 @@ PMF_INLINE void for_each_spread_row(int s, const std::array<int, D>& span, const
 template <bool Unroll, class A, class S, int D, class V, class F>
 PMF_INLINE void for_each_row(const BatchLocation<A, S, D>& l, const V& v, F&& f, const Batch<A>* q = nullptr) {
     constexpr int s = S::support;
-    if constexpr (!(Unroll && simd::is_avx512<A> && s <= 4)) {
-        for_each_footprint_row<D, A>(s, s, l.w[D > 1 ? 1 : 0], l.w[D > 2 ? 2 : 0], v, q, f);
-    } else if constexpr (D == 1) {
-        f(std::ptrdiff_t(0), q ? *q : Batch<A>(real(1)));
-    } else {
-        const std::ptrdiff_t sy = v.stride[1], sz = D > 2 ? v.stride[D - 1] : 0;
-        simd::static_for<D == 3 ? s : 1>([&](auto kc) PMF_LAMBDA_INLINE {
-            constexpr int k = decltype(kc)::value;
-            const Batch<A> wz = D == 3 ? (q ? Batch<A>(l.w[D - 1][k] * *q) : l.w[D - 1][k]) : (q ? *q : Batch<A>(real(1)));
-            simd::static_for<s>([&](auto jc) PMF_LAMBDA_INLINE {
-                constexpr int j = decltype(jc)::value;
-                f(j * sy + k * sz, D == 3 || q ? Batch<A>(l.w[1][j] * wz) : l.w[1][j]);
-            });
-        });
-    }
+    const Batch<A>*uy = l.w[D > 1 ? 1 : 0], *uz = l.w[D > 2 ? 2 : 0];
+    if constexpr (Unroll && simd::is_avx512<A> && s <= 4)
+        for_each_footprint_row<D, A>(std::integral_constant<int, s>{}, std::integral_constant<int, s>{}, uy, uz, v, q, f);
+    else
+        for_each_footprint_row<D, A>(s, s, uy, uz, v, q, f);
 }
 
 /// Prefetches, for a lattice batch whose footprint starts at `first`, the mesh line that the batch

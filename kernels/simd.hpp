@@ -56,6 +56,16 @@ PMF_INLINE void static_for(F&& f) {
     }(std::make_integer_sequence<int, N>{});
 }
 
+/// f(i) for i = 0..n-1: unrolled when n is a std::integral_constant, a loop otherwise.
+template <class N, class F>
+PMF_INLINE void repeat(N n, F&& f) {
+    if constexpr (requires { N::value; }) {
+        static_for<N::value>([&](auto i) PMF_LAMBDA_INLINE { f(int(decltype(i)::value)); });
+    } else {
+        for (int i = 0; i < n; ++i) f(i);
+    }
+}
+
 /// 0, 1, …, W-1.
 template <class A>
 inline Batch<A> iota() {
