@@ -39,6 +39,7 @@
 #pragma once
 #include "engine/mesh.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string_view>
@@ -49,7 +50,9 @@ namespace pmf::kernels {
 inline double smoothed_heaviside(double d, double eps) {
     if (d <= -eps) return 0;
     if (d >= eps) return 1;
-    return 0.5 * (1 + d / eps + std::sin(std::numbers::pi * d / eps) / std::numbers::pi);
+    // clamped: near d = ±ε the sum rounds up to ~1e-16 outside [0, 1] (ρ of B2 at ε = 2h fell
+    // 6e-14 below ρ_in), and ρ, μ from H must stay within the phase values
+    return std::clamp(0.5 * (1 + d / eps + std::sin(std::numbers::pi * d / eps) / std::numbers::pi), 0.0, 1.0);
 }
 inline double smoothed_delta(double d, double eps) {
     if (d <= -eps || d >= eps) return 0;

@@ -636,7 +636,19 @@ class Bubbles final : public Simulation {
     /// −σ∇κ×∇H — from the mesh φ (frozen over a source step).
     void geometry() {
         if (m_geo_valid) return;
-        auto t = m_timers.scope("geometry");
+        {
+            auto t = m_timers.scope("geometry");
+            geometry_fields();
+        }
+        if (m_tension) {
+            auto t = m_timers.scope("curvature"); // a phase of its own, not inside "geometry"
+            tension_torque();
+        }
+        m_geo_valid = true;
+    }
+
+    /// H, ρ, μ, ∇ρ, faces and cells, ν_eff and ∇ρ×g of geometry().
+    void geometry_fields() {
         auto q = m_q.view(), geo = m_geo.view();
         fill_ghosts(q, QPHI, m_rule_phi);
         const double ihx = 0.5 / m_grid.h[0], ihy = 0.5 / m_grid.h[1];
@@ -708,25 +720,28 @@ class Bubbles final : public Simulation {
                 real* o = F.comp(0) + F.offset(r);
                 for (int i = 0; i < m_grid.n[0]; ++i) o[i] += real(rx[i] * m_g[1] - ry[i] * m_g[0]);
             });
-        if (m_tension) {
-            auto tk = m_timers.scope("curvature");
-            curvature<2>(m_grid, q, QPHI, geo, GK, m_order, 1 / min_h(), m_eps + 6 * min_h());
-            if (m_kappa_interface) extend_curvature();
-            fill_ghosts(geo, GK, m_rule_phi);
-            // −σ ∇κ × ∇H (centred): zero for a circle, whatever ∇H's discretisation, once κ is
-            // constant along the normals
-            for_each_row<2>(m_grid.n, [&](const Index<2>& r) {
-                const real* K = geo.comp(GK) + geo.offset(r);
-                const real* H = geo.comp(GH) + geo.offset(r);
-                real* o = F.comp(0) + F.offset(r);
-                for (int i = 0; i < m_grid.n[0]; ++i) {
-                    const double kx = (K[i + 1] - K[i - 1]) * ihx, ky = (K[i + gs] - K[i - gs]) * ihy;
-                    const double hx = (H[i + 1] - H[i - 1]) * ihx, hy = (H[i + gs] - H[i - gs]) * ihy;
-                    o[i] += real(-m_sigma * (kx * hy - ky * hx));
-                }
-            });
-        }
-        m_geo_valid = true;
+    }
+
+    /// κ and −σ ∇κ × ∇H of geometry(), added to the fixed part of the projection's source.
+    void tension_torque() {
+        auto q = m_q.view(), geo = m_geo.view(), F = m_rfix.view();
+        const double ihx = 0.5 / m_grid.h[0], ihy = 0.5 / m_grid.h[1];
+        const std::ptrdiff_t gs = geo.stride[1];
+        curvature<2>(m_grid, q, QPHI, geo, GK, m_order, 1 / min_h(), m_eps + 6 * min_h());
+        if (m_kappa_interface) extend_curvature();
+        fill_ghosts(geo, GK, m_rule_phi);
+        // −σ ∇κ × ∇H (centred): zero for a circle, whatever ∇H's discretisation, once κ is
+        // constant along the normals
+        for_each_row<2>(m_grid.n, [&](const Index<2>& r) {
+            const real* K = geo.comp(GK) + geo.offset(r);
+            const real* H = geo.comp(GH) + geo.offset(r);
+            real* o = F.comp(0) + F.offset(r);
+            for (int i = 0; i < m_grid.n[0]; ++i) {
+                const double kx = (K[i + 1] - K[i - 1]) * ihx, ky = (K[i + gs] - K[i - gs]) * ihy;
+                const double hx = (H[i + 1] - H[i - 1]) * ihx, hy = (H[i + gs] - H[i - gs]) * ihy;
+                o[i] += real(-m_sigma * (kx * hy - ky * hx));
+            }
+        });
     }
 
     /// κ at the nodes of the band replaced by κ at their closest interface point x − φn (M'4

@@ -26,19 +26,19 @@ double max_of(const std::vector<double>& v) {
 } // namespace
 
 TEST(BubblesHysing, Case1AtH80WithinOnePercentOfTheReference) {
-    // ~12 s on one core (BENCHMARKS.md target: each quantity within 1 % at h = 1/80)
+    // ~6 s on one core (BENCHMARKS.md target: each quantity within 1 % at h = 1/80)
     const auto r = run_scene("drivers/scenes/hysing_case1.toml",
                              {"mesh.cells=[80,160]", "output.pictures=[]", "output.fields=[]"}, false);
     const double c = r.metric("min_circularity"), v = r.metric("max_rise_velocity"), y = r.metric("yc_final");
     std::printf("B2 h=1/80: min c %.5f at t %.3f (ref 0.9013 at 1.900), max v %.5f at t %.3f (ref 0.2417 at 0.924), "
                 "y_c(3) %.5f (ref 1.0818), area drift %.2e\n",
                 c, r.metric("t_min_circularity"), v, r.metric("t_max_rise_velocity"), y, r.metric("area_drift"));
-    EXPECT_NEAR(c / 0.9013, 1.0, 0.01);  // measured +0.31 %
+    EXPECT_NEAR(c / 0.9013, 1.0, 0.01);  // measured +0.16 %
     EXPECT_NEAR(v / 0.2417, 1.0, 0.01);  // measured −0.14 %
-    EXPECT_NEAR(y / 1.0818, 1.0, 0.01);  // measured +0.03 %
-    EXPECT_NEAR(r.metric("t_min_circularity"), 1.900, 0.1);   // measured 1.877
-    EXPECT_NEAR(r.metric("t_max_rise_velocity"), 0.924, 0.05); // measured 0.924
-    EXPECT_LE(std::abs(r.metric("area_drift")), 0.01);         // measured −0.38 %
+    EXPECT_NEAR(y / 1.0818, 1.0, 0.01);  // measured −0.06 %
+    EXPECT_NEAR(r.metric("t_min_circularity"), 1.900, 0.1);   // measured 1.903
+    EXPECT_NEAR(r.metric("t_max_rise_velocity"), 0.924, 0.05); // measured 0.929
+    EXPECT_LE(std::abs(r.metric("area_drift")), 0.01);         // measured −6e-16 (the per-step area correction)
     EXPECT_EQ(r.metric("density_overshoot"), 0.0);             // ρ from H(φ): bounded by construction
 }
 

@@ -38,6 +38,19 @@ TEST(LevelSet, SmoothedHeavisideAndDelta) {
     EXPECT_NEAR((smoothed_heaviside(d + e, eps) - smoothed_heaviside(d - e, eps)) / (2 * e), smoothed_delta(d, eps), 1e-8);
     EXPECT_EQ(smoothed_heaviside(-eps, eps), 0.0);
     EXPECT_EQ(smoothed_heaviside(eps, eps), 1.0);
+    // Within [0, 1] to the last bit next to ±ε, where the sum rounds outside unclamped (ρ = ρ_in
+    // + (ρ_out − ρ_in)H must stay between the phase values): every double in 1e5 ulps of ±ε.
+    for (double h : {1.0 / 128, 1.0 / 80, 0.3}) {
+        const double w = 2 * h;
+        for (double end : {-w, w}) {
+            double x = end;
+            for (int k = 0; k < 100000; ++k, x = std::nextafter(x, 0.0)) {
+                const double H = smoothed_heaviside(x, w);
+                ASSERT_GE(H, 0.0) << x;
+                ASSERT_LE(H, 1.0) << x;
+            }
+        }
+    }
 }
 
 TEST(LevelSet, RedistanceKeepsADistanceFunction) {
