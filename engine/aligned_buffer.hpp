@@ -11,6 +11,10 @@
 #include <type_traits>
 #include <utility>
 
+#if __has_include(<sys/mman.h>)
+#include <sys/mman.h>
+#endif
+
 namespace pmf {
 
 template <class T>
@@ -44,9 +48,17 @@ class AlignedBuffer {
         m_data.reset();
         m_size = 0;
         if (n == 0) return;
-        const std::size_t bytes = (n * sizeof(T) + alignment - 1) / alignment * alignment;
-        void* p = std::aligned_alloc(alignment, bytes);
+        // Large buffers (particle fields, meshes) on transparent huge pages where the kernel
+        // offers them on request (THP "madvise", Debian's default): a 128³ M2P streams ~10 arrays
+        // of 16 MiB, and with 4 KiB pages the hardware prefetchers stop at every page boundary.
+        const bool huge = n * sizeof(T) >= huge_threshold;
+        const std::size_t align = huge ? huge_page : alignment;
+        const std::size_t bytes = (n * sizeof(T) + align - 1) / align * align;
+        void* p = std::aligned_alloc(align, bytes);
         if (!p) fail("AlignedBuffer::reset", "out of memory allocating ", bytes, " bytes");
+#ifdef MADV_HUGEPAGE
+        if (huge) madvise(p, bytes, MADV_HUGEPAGE); // advice only: 4 KiB pages if refused
+#endif
         std::memset(p, 0, bytes);
         m_data.reset(static_cast<T*>(p));
         m_size = n;
@@ -75,6 +87,7 @@ class AlignedBuffer {
     const T& operator[](std::size_t i) const noexcept { return m_data.get()[i]; }
 
   private:
+    static constexpr std::size_t huge_page = std::size_t(2) << 20, huge_threshold = std::size_t(4) << 20;
     std::unique_ptr<T, Free> m_data;
     std::size_t m_size = 0;
 };
