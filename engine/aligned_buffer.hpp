@@ -50,7 +50,7 @@ class AlignedBuffer {
         if (n == 0) return;
         // Large buffers (particle fields, meshes) on transparent huge pages where the kernel
         // offers them on request (THP "madvise", Debian's default): a 128³ M2P streams ~10 arrays
-        // of 16 MiB, and with 4 KiB pages the hardware prefetchers stop at every page boundary.
+        // of 16 MiB (same-run minima: m2p3/3d/cic 6.2–6.4 → 5.5–5.8 ns; M'4 within the noise).
         const bool huge = n * sizeof(T) >= huge_threshold;
         const std::size_t align = huge ? huge_page : alignment;
         const std::size_t bytes = (n * sizeof(T) + align - 1) / align * align;

@@ -34,6 +34,23 @@ TEST(ParticleSet, LayoutIsBlockedAlignedAndPadded) {
     static_assert(Set2::carries<Charge> && !Set2::carries<field::Scalar>);
 }
 
+TEST(AlignedBuffer, ZeroedAlignedAndLargeOnesOnHugePageBoundaries) {
+    // 64-byte alignment always; from 4 MiB on, 2 MiB (the huge-page advice needs whole pages).
+    for (std::size_t n : {std::size_t(3), std::size_t(1000), (std::size_t(4) << 20) / sizeof(double) + 5}) {
+        AlignedBuffer<double> b(n);
+        const auto at = reinterpret_cast<std::uintptr_t>(b.data());
+        EXPECT_EQ(at % alignment, 0u) << n;
+        if (n * sizeof(double) >= (std::size_t(4) << 20)) {
+            EXPECT_EQ(at % (std::size_t(2) << 20), 0u) << n;
+        }
+        EXPECT_TRUE(std::all_of(b.data(), b.data() + n, [](double x) { return x == 0.0; })) << n;
+        b[n - 1] = 7;
+        AlignedBuffer<double> c = b; // copies keep the contents
+        EXPECT_EQ(c.size(), n);
+        EXPECT_EQ(c[n - 1], 7.0);
+    }
+}
+
 TEST(ParticleSet, ResizeAppendRemovePermute) {
     Set2 s(10);
     for (int i = 0; i < 10; ++i) {
