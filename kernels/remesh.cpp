@@ -1,5 +1,6 @@
 #include "kernels/remesh.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace pmf::kernels {
@@ -67,6 +68,14 @@ void nodes_to_particles(const Grid<D>& grid, const MeshView<D>& m, int ncomp, st
         std::uint32_t p = start[s];
         std::array<double, max_fields> drop{};
         for_each_row_of_slab(m, s, [&](std::ptrdiff_t row, int x0, int nx, const Index<D>& first) {
+            if (!threshold) { // every node: the row's values as they are, its positions by rows
+                real* const px = pos[0] + p;
+                for (int i = 0; i < nx; ++i) px[i] = real(grid.lo[0] + (first[0] + x0 + i) * grid.h[0]);
+                for (int d = 1; d < D; ++d) std::fill_n(pos[d] + p, nx, real(grid.lo[d] + first[d] * grid.h[d]));
+                for (int c = 0; c < ncomp; ++c) std::copy_n(m.comp(c) + row + x0, nx, values[c] + p);
+                p += std::uint32_t(nx);
+                return;
+            }
             for (int i = 0; i < nx; ++i) {
                 const std::ptrdiff_t o = row + x0 + i;
                 if (!kept(m, ncomp, o, threshold)) {
