@@ -70,8 +70,8 @@ void nodes_to_particles(const Grid<D>& grid, const MeshView<D>& m, int ncomp, st
         for_each_row_of_slab(m, s, [&](std::ptrdiff_t row, int x0, int nx, const Index<D>& first) {
             if (!threshold) { // every node: the row's values as they are, its positions by rows
                 real* const px = pos[0] + p;
-                for (int i = 0; i < nx; ++i) px[i] = real(grid.lo[0] + (first[0] + x0 + i) * grid.h[0]);
-                for (int d = 1; d < D; ++d) std::fill_n(pos[d] + p, nx, real(grid.lo[d] + first[d] * grid.h[d]));
+                for (int i = 0; i < nx; ++i) px[i] = real(grid.x(0, first[0] + x0 + i));
+                for (int d = 1; d < D; ++d) std::fill_n(pos[d] + p, nx, real(grid.x(d, first[d])));
                 for (int c = 0; c < ncomp; ++c) std::copy_n(m.comp(c) + row + x0, nx, values[c] + p);
                 p += std::uint32_t(nx);
                 return;
@@ -82,8 +82,8 @@ void nodes_to_particles(const Grid<D>& grid, const MeshView<D>& m, int ncomp, st
                     for (int c = 0; c < ncomp; ++c) drop[c] += m.comp(c)[o];
                     continue;
                 }
-                pos[0][p] = real(grid.lo[0] + (first[0] + x0 + i) * grid.h[0]);
-                for (int d = 1; d < D; ++d) pos[d][p] = real(grid.lo[d] + first[d] * grid.h[d]);
+                pos[0][p] = real(grid.x(0, first[0] + x0 + i));
+                for (int d = 1; d < D; ++d) pos[d][p] = real(grid.x(d, first[d]));
                 for (int c = 0; c < ncomp; ++c) values[c][p] = m.comp(c)[o];
                 ++p;
             }
