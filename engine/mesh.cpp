@@ -1,5 +1,8 @@
 #include "engine/mesh.hpp"
 
+#include <omp.h>
+
+#include <algorithm>
 #include <vector>
 
 namespace pmf {
@@ -18,33 +21,42 @@ std::string_view to_string(Ghost g) noexcept {
 namespace {
 
 /// Calls f(line) for every line along `axis`, with line pointing at axis-index 0; the other axes run
-/// over the interior (axes in `interior`) or the ghost-extended range.
+/// over the interior (axes in `interior`) or the range extended by `ghost` layers.
 template <int D, class F>
-void for_each_line(const MeshView<D>& v, int c, int axis, const std::type_identity_t<std::array<bool, D>>& interior, F&& f) {
+void for_each_line(const MeshView<D>& v, int c, int axis, const std::type_identity_t<std::array<bool, D>>& interior,
+                   int ghost, F&& f) {
     std::array<int, D> lo{}, hi{};
     for (int d = 0; d < D; ++d) {
-        const int g = interior[d] ? 0 : v.ghost;
+        const int g = interior[d] ? 0 : ghost;
         lo[d] = -g;
         hi[d] = v.n[d] + g;
     }
     lo[axis] = 0;
     hi[axis] = 1;
-    // Enumerate the lines into a flat list so the loop parallelises over all of them.
-    std::vector<std::ptrdiff_t> starts;
-    Index<D> i = lo;
-    for (;;) {
-        starts.push_back(v.offset(i));
-        int d = 0;
-        for (; d < D; ++d) {
-            if (++i[d] < hi[d]) break;
-            i[d] = lo[d];
-        }
-        if (d == D) break;
-    }
+    // The lines in x-fastest order, split into one contiguous range per thread; each thread decodes
+    // its first line and steps from there (no list of line starts allocated per call).
+    std::ptrdiff_t count = 1;
+    for (int d = 0; d < D; ++d) count *= hi[d] - lo[d];
     real* base = v.comp(c);
-    const std::ptrdiff_t count = std::ptrdiff_t(starts.size());
-#pragma omp parallel for schedule(static) if (count > 64)
-    for (std::ptrdiff_t l = 0; l < count; ++l) f(base + starts[l]);
+#pragma omp parallel if (count > 64)
+    {
+        const std::ptrdiff_t nt = omp_get_num_threads(), t = omp_get_thread_num();
+        const std::ptrdiff_t l0 = count * t / nt, l1 = count * (t + 1) / nt;
+        Index<D> i;
+        std::ptrdiff_t rest = l0;
+        for (int d = 0; d < D; ++d) {
+            const std::ptrdiff_t e = hi[d] - lo[d];
+            i[d] = lo[d] + int(rest % e);
+            rest /= e;
+        }
+        for (std::ptrdiff_t l = l0; l < l1; ++l) {
+            f(base + v.offset(i));
+            for (int d = 0; d < D; ++d) {
+                if (++i[d] < hi[d]) break;
+                i[d] = lo[d];
+            }
+        }
+    }
 }
 
 } // namespace
@@ -73,7 +85,7 @@ void fill_ghosts(const MeshView<D>& v, int c, const std::type_identity_t<GhostRu
         const std::ptrdiff_t s = v.stride[a];
         const int n = v.n[a];
         const auto r = rules[a];
-        for_each_line(v, c, a, interior, [&](real* line) {
+        for_each_line(v, c, a, interior, g, [&](real* line) {
             for (int k = 1; k <= g; ++k) {
                 switch (r[0]) {
                 case Ghost::periodic: line[-k * s] = line[(n - k) * s]; break;
@@ -91,9 +103,9 @@ void fill_ghosts(const MeshView<D>& v, int c, const std::type_identity_t<GhostRu
 }
 
 template <int D>
-void sum_ghosts(const MeshView<D>& v, int c, const std::type_identity_t<GhostRules<D>>& rules) {
+void sum_ghosts(const MeshView<D>& v, int c, const std::type_identity_t<GhostRules<D>>& rules, int layers) {
     check_ghost_rules(v, rules, "sum_ghosts");
-    const int g = v.ghost;
+    const int g = layers < 0 ? v.ghost : std::min(layers, v.ghost);
     if (g == 0) return;
     for (int a = 0; a < D; ++a) {
         std::array<bool, D> interior{};
@@ -101,7 +113,7 @@ void sum_ghosts(const MeshView<D>& v, int c, const std::type_identity_t<GhostRul
         const std::ptrdiff_t s = v.stride[a];
         const int n = v.n[a];
         const auto r = rules[a];
-        for_each_line(v, c, a, interior, [&](real* line) {
+        for_each_line(v, c, a, interior, g, [&](real* line) {
             for (int k = 1; k <= g; ++k) {
                 real& lo = line[-k * s];
                 real& hi = line[(n - 1 + k) * s];
@@ -127,7 +139,7 @@ void sum_ghosts(const MeshView<D>& v, int c, const std::type_identity_t<GhostRul
 #define PMF_INSTANTIATE(D)                                                                                   \
     template void check_ghost_rules<D>(const MeshView<D>&, const GhostRules<D>&, std::string_view);        \
     template void fill_ghosts<D>(const MeshView<D>&, int, const GhostRules<D>&);                           \
-    template void sum_ghosts<D>(const MeshView<D>&, int, const GhostRules<D>&);
+    template void sum_ghosts<D>(const MeshView<D>&, int, const GhostRules<D>&, int);
 PMF_INSTANTIATE(1)
 PMF_INSTANTIATE(2)
 PMF_INSTANTIATE(3)

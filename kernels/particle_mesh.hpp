@@ -50,6 +50,11 @@ struct M2PArgs {
 /// Tuned kernels, on the active ISA (or `isa`).
 template <int D>
 void p2m(std::string_view stencil, const P2MArgs<D>& args);
+
+/// Ghost layers a P2M with this stencil may write into (reach + 1: a particle at x = hi, or a
+/// lattice lane unwrapped across a periodic seam): what its target needs, and all that sum_ghosts
+/// has to fold after it on a zeroed mesh.
+int p2m_ghost_layers(std::string_view stencil);
 template <int D>
 void p2m(std::string_view stencil, const P2MArgs<D>& args, Isa isa);
 template <int D>

@@ -101,8 +101,8 @@ TEST(ParticleMesh, TunedMatchesReferenceOnAWalledLattice) {
 
 namespace {
 
-/// Lattice tiles go column by column (particle_mesh_impl.hpp deposit_columns; in 3D one pass per
-/// z-offset). The displacement of make_case changes sign every few cells, so runs break, restart
+/// 2D lattice tiles go column by column (particle_mesh_impl.hpp deposit_columns), 3D ones batch by
+/// batch in mesh order. The displacement of make_case changes sign every few cells, so runs break, restart
 /// and have lanes in the neighbouring cell; a few particles moved by two to three cells (in x, and
 /// in the slow axis) break them outright.
 template <int D>
@@ -136,6 +136,66 @@ TEST(ParticleMesh, TunedMatchesReferenceOnColumnLattices) {
 TEST(ParticleMesh, TunedMatchesReference1D) { compare_all<1>(); }
 TEST(ParticleMesh, TunedMatchesReference2D) { compare_all<2>(); }
 TEST(ParticleMesh, TunedMatchesReference3D) { compare_all<3>(); }
+
+namespace {
+
+/// Deepest ghost layer (1 = next to the interior) of component 0 that holds a nonzero value.
+template <int D>
+int deepest_nonzero_layer(MeshField<D>& m) {
+    const auto v = m.view();
+    int deepest = 0;
+    Index<D> lo, hi;
+    for (int d = 0; d < D; ++d) lo[d] = -v.ghost, hi[d] = v.n[d] + v.ghost;
+    Index<D> i = lo;
+    for (;;) {
+        int depth = 0;
+        for (int d = 0; d < D; ++d) depth = std::max(depth, i[d] < 0 ? -i[d] : i[d] >= v.n[d] ? i[d] - v.n[d] + 1 : 0);
+        if (v.at(0, i) != 0) deepest = std::max(deepest, depth);
+        int d = 0;
+        for (; d < D; ++d) {
+            if (++i[d] < hi[d]) break;
+            i[d] = lo[d];
+        }
+        if (d == D) break;
+    }
+    return deepest;
+}
+
+/// remesh() folds only p2m_ghost_layers(stencil) ghost layers of its zeroed mesh: P2M must leave
+/// the others zero, and the limited fold must then give the full fold's field bit for bit.
+template <int D>
+void check_reached_layers(const Grid<D>& g, int& tight) {
+    for (Layout layout : {Layout::lattice, Layout::faces, Layout::advected}) {
+        const auto c = test::make_case<D>(layout, g, 1, 41 + int(layout));
+        for (Isa isa : available_isas())
+            for (auto s : stencil_names) {
+                SCOPED_TRACE(std::string(s) + " " + test::to_string(layout) + " " + std::string(to_string(isa)) +
+                             " D=" + std::to_string(D));
+                MeshField<D> full(g, 1, ghosts);
+                p2m(s, c.p2m_args(full.view(), 1), isa);
+                const int layers = p2m_ghost_layers(s);
+                const int deepest = deepest_nonzero_layer(full);
+                EXPECT_LE(deepest, layers);
+                tight += deepest == layers;
+                MeshField<D> limited = full;
+                sum_ghosts(full.view(), 0, ghost_rules(g));
+                sum_ghosts(limited.view(), 0, ghost_rules(g), layers);
+                for (std::size_t k = 0; k < full.storage_size(); ++k)
+                    ASSERT_EQ(full.storage(0)[k], limited.storage(0)[k]) << "storage index " << k;
+            }
+    }
+}
+
+} // namespace
+
+TEST(ParticleMesh, FoldOfTheReachedGhostLayersIsTheFullFold) {
+    int tight = 0; // cases whose deposit reaches the last layer folded: the bound is not loose
+    check_reached_layers(test_grid<2>(), tight);
+    check_reached_layers(test_grid<3>(), tight);
+    EXPECT_GT(tight, 0);
+    // The limit is below the mesh's ghosts for every stencil but Λ8,4, so the test folds fewer.
+    EXPECT_LT(p2m_ghost_layers("mp4"), ghosts);
+}
 
 TEST(ParticleMesh, UntiledLatticeMatchesTiled) {
     // The same lattice deposited with and without tiles: same field to round-off.
