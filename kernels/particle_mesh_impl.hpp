@@ -245,16 +245,20 @@ PMF_INLINE void for_each_spread_row(int s, const std::array<int, D>& span, const
 }
 
 /// The support^(D-1) rows of a lattice batch; unrolled for P2M on AVX-512 up to M'4 (its row is
-/// a short chain of shifts and FMAs ending in stores). M2P keeps the loop: its rows hold
-/// NC·support accumulators and the unrolled form spills them (same-run minima, m2p3/3d/mp4
-/// 13.7 → 21.0 ns unrolled). Unrolled for every stencil and ISA, the SSE2 and AVX2 units took
-/// over 30 minutes each to compile with the sanitizers.
+/// a short chain of shifts and FMAs ending in stores). M2P keeps the loop over z: its rows hold
+/// NC·support accumulators and the fully unrolled form spills them (same-run minima,
+/// m2p3/3d/mp4 13.7 → 21.0 ns unrolled); the s rows of one z it takes unrolled (AVX-512, 3D,
+/// s ≤ 4: m2p3/3d/mp4 12.02 → 11.30 and 12.13 → 11.42 ns, the release AVX-512 unit compiles in
+/// 119 s instead of 108). Unrolled for every stencil and ISA, the SSE2 and AVX2 units took over
+/// 30 minutes each to compile with the sanitizers.
 template <bool Unroll, class A, class S, int D, class V, class F>
 PMF_INLINE void for_each_row(const BatchLocation<A, S, D>& l, const V& v, F&& f, const Batch<A>* q = nullptr) {
     constexpr int s = S::support;
     const Batch<A>*uy = l.w[D > 1 ? 1 : 0], *uz = l.w[D > 2 ? 2 : 0];
     if constexpr (Unroll && simd::is_avx512<A> && s <= 4)
         for_each_footprint_row<D, A>(std::integral_constant<int, s>{}, std::integral_constant<int, s>{}, uy, uz, v, q, f);
+    else if constexpr (D == 3 && simd::is_avx512<A> && s <= 4)
+        for_each_footprint_row<D, A>(std::integral_constant<int, s>{}, s, uy, uz, v, q, f);
     else
         for_each_footprint_row<D, A>(s, s, uy, uz, v, q, f);
 }
