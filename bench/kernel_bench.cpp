@@ -4,7 +4,7 @@
 //             every remeshed step looks like;
 //   shuffled: the same particles in random order and the tuned kernels untiled for P2M (serial);
 //             `sort` measures the binning that turns it back into tiles.
-// Counters: ns_per_particle (remesh_split: per node, all sweeps).
+// Counters: ns_per_particle (remesh_split: per node, all sweeps). floor/3d/mp4/*: floor_bench.cpp.
 #include "bench_support.hpp"
 #include "engine/binning.hpp"
 #include "kernels/particle_mesh.hpp"
@@ -243,9 +243,18 @@ void register_dim() {
 
 } // namespace
 
+#ifdef PMF_BENCH_FLOOR
+namespace pmf::bench {
+void register_floor(); // floor_bench.cpp
+}
+#endif
+
 int main(int argc, char** argv) {
     register_dim<2>();
     register_dim<3>();
+#ifdef PMF_BENCH_FLOOR
+    bench::register_floor();
+#endif
     benchmark::Initialize(&argc, argv);
     if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
     bench::add_provenance();

@@ -1,0 +1,102 @@
+// Compiled with the AVX-512 flags only (bench/CMakeLists.txt); called after a run-time check. Uses
+// no standard-library inline code, which the linker could merge with the plain units' copies.
+#include "floor_kernels.hpp"
+#include "kernels/simd.hpp"
+#include "kernels/stencil.hpp"
+
+namespace pmf::bench::floor {
+
+namespace {
+
+using A = xsimd::avx512bw;
+using B = kernels::simd::Batch<A>;
+constexpr int W = kernels::simd::width<A>;
+using S = kernels::MPrime4;
+
+/// Weights of the batch at p and the first node of its footprint (cells of lane 0, M'4 shift 1).
+struct Located {
+    B w[3][4];
+    std::ptrdiff_t first;
+    Located(const Args& a, std::size_t p) {
+        int cell[3];
+        for (int d = 0; d < 3; ++d) {
+            const B x = B::load_aligned(a.pos[d] + p);
+            const B j = xsimd::floor(x);
+            S::weights(B(x - j), w[d]);
+            cell[d] = int(kernels::simd::first_lane<A>(j));
+        }
+        first = std::ptrdiff_t(cell[0] - 1) + std::ptrdiff_t(cell[1] - 1) * a.sy + std::ptrdiff_t(cell[2] - 1) * a.sz;
+    }
+};
+
+} // namespace
+
+void locate(const Args& a) {
+    B acc(real(0));
+    for (std::size_t p = 0; p < a.count; p += W) {
+        const Located l(a, p);
+        for (int k = 0; k < 4; ++k) acc += l.w[0][k] * l.w[1][k] + l.w[2][k] + B(real(l.first));
+    }
+    *a.sink += xsimd::hadd(acc);
+}
+
+void p2m_rows(const Args& a, bool mesh_order) {
+    for (std::size_t p = 0; p < a.count; p += W) {
+        const Located l(a, p);
+        const B q = B::load_aligned(a.q + p);
+        real* const base = a.mesh[0] + (mesh_order ? l.first : std::ptrdiff_t(p / W % 4) * 2 * W);
+        for (int k = 0; k < 4; ++k) {
+            const B wz = l.w[2][k] * q;
+            for (int j = 0; j < 4; ++j)
+                kernels::simd::scatter_row_scaled<4, A, true>(base + (mesh_order ? j * a.sy + k * a.sz : 0), l.w[0],
+                                                              B(l.w[1][j] * wz));
+        }
+    }
+}
+
+namespace {
+
+template <bool Windows>
+void m2p3(const Args& a, bool mesh_order) {
+    for (std::size_t p = 0; p < a.count; p += W) {
+        const Located l(a, p);
+        // The footprint's first node x0 − 1 (x0 = 8·batch, rows 64-byte aligned) is lane 7 of the
+        // aligned vector before x0: R = 7 in gather_rows.
+        const std::ptrdiff_t base = mesh_order ? l.first - (W - 1) : std::ptrdiff_t(p / W % 4) * 3 * W;
+        B acc[3][4];
+        for (auto& c : acc)
+            for (auto& v : c) v = B(real(0));
+        for (int k = 0; k < 4; ++k)
+            for (int j = 0; j < 4; ++j) {
+                const B wr = l.w[1][j] * l.w[2][k];
+                const std::ptrdiff_t row = mesh_order ? j * a.sy + k * a.sz : 0;
+                for (int c = 0; c < 3; ++c) {
+                    const real* in = a.mesh[c] + base + row;
+                    if constexpr (Windows) {
+                        const B v0 = B::load_aligned(in), v1 = B::load_aligned(in + W), v2 = B::load_aligned(in + 2 * W);
+                        acc[c][0] = xsimd::fma(wr, kernels::simd::window<W - 1, A>(v0, v1), acc[c][0]);
+                        acc[c][1] = xsimd::fma(wr, v1, acc[c][1]);
+                        acc[c][2] = xsimd::fma(wr, kernels::simd::window<1, A>(v1, v2), acc[c][2]);
+                        acc[c][3] = xsimd::fma(wr, kernels::simd::window<2, A>(v1, v2), acc[c][3]);
+                    } else {
+                        const B v1 = B::load_aligned(in + W);
+                        for (int x = 0; x < 4; ++x) acc[c][x] = xsimd::fma(wr, v1, acc[c][x]);
+                    }
+                }
+            }
+        for (int c = 0; c < 3; ++c) {
+            B r = l.w[0][0] * acc[c][0];
+            for (int x = 1; x < 4; ++x) r = xsimd::fma(l.w[0][x], acc[c][x], r);
+            r.store_aligned(a.out[c] + p);
+        }
+    }
+}
+
+} // namespace
+
+void m2p3_rows(const Args& a, bool mesh_order, bool windows) {
+    if (windows) m2p3<true>(a, mesh_order);
+    else m2p3<false>(a, mesh_order);
+}
+
+} // namespace pmf::bench::floor

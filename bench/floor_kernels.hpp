@@ -1,0 +1,36 @@
+// Formulation floors of the 3D M'4 lattice kernels (floor_kernels.cpp, AVX-512 only): the inner
+// loops of p2m/3d/mp4 and m2p3/3d/mp4 alone, on a set where every batch of 8 particles is a
+// lattice, with none of the engine's control flow (no domain or lattice checks, spread batches,
+// tiles or threads). They bound what the engine's row formulation can reach on this CPU.
+#pragma once
+#include "engine/config.hpp"
+
+#include <cstddef>
+
+namespace pmf::bench::floor {
+
+/// A lattice of n³ particles (x fastest, every batch of 8 a lattice as located) on a mesh with
+/// h = 1 and node 0 at the origin; mesh[c] points at node 0 of component c (rows 64-byte aligned).
+struct Args {
+    const real* pos[3];
+    const real* q;
+    std::size_t count;
+    int n;
+    real* mesh[3];
+    std::ptrdiff_t sy, sz;
+    real* out[3];
+    real* sink; ///< receives a sum of what a variant computed, so that nothing is optimised away
+};
+
+/// Location and weights of every batch only.
+void locate(const Args& a);
+/// The engine's P2M row formulation: 16 rows of lane slides (scatter_row_scaled) per batch, into
+/// the mesh in memory order (rows = true) or into one 4-row footprint that stays in L1.
+void p2m_rows(const Args& a, bool mesh_order);
+/// The engine's M2P3 formulation: per row and component, the aligned vectors and their windows
+/// (valignq), 4 FMAs; from the mesh in memory order or from one footprint in L1. With windows =
+/// false, one aligned load per row and component stands in for the four windows: the loads and
+/// FMAs alone (not an interpolation).
+void m2p3_rows(const Args& a, bool mesh_order, bool windows);
+
+} // namespace pmf::bench::floor
