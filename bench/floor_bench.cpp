@@ -48,7 +48,6 @@ struct FloorSet {
         for (int d = 0; d < 3; ++d) a.pos[d] = pos[d].data();
         a.q = q.data();
         a.count = count;
-        a.n = n;
         const auto v = mesh.view();
         for (int c = 0; c < 3; ++c) a.mesh[c] = v.comp(c), a.out[c] = out[c].data();
         a.sy = v.stride[1];

@@ -13,7 +13,7 @@ using B = kernels::simd::Batch<A>;
 constexpr int W = kernels::simd::width<A>;
 using S = kernels::MPrime4;
 
-/// Weights of the batch at p and the first node of its footprint (cells of lane 0, M'4 shift 1).
+/// Weights of the batch at p and the first node of its footprint (cells of lane 0 − S::shift).
 struct Located {
     B w[3][4];
     std::ptrdiff_t first;
@@ -25,7 +25,8 @@ struct Located {
             S::weights(B(x - j), w[d]);
             cell[d] = int(kernels::simd::first_lane<A>(j));
         }
-        first = std::ptrdiff_t(cell[0] - 1) + std::ptrdiff_t(cell[1] - 1) * a.sy + std::ptrdiff_t(cell[2] - 1) * a.sz;
+        first = std::ptrdiff_t(cell[0] - S::shift) + std::ptrdiff_t(cell[1] - S::shift) * a.sy +
+                std::ptrdiff_t(cell[2] - S::shift) * a.sz;
     }
 };
 
@@ -62,7 +63,7 @@ void m2p3(const Args& a, bool mesh_order) {
         const Located l(a, p);
         // The footprint's first node x0 − 1 (x0 = 8·batch, rows 64-byte aligned) is lane 7 of the
         // aligned vector before x0: R = 7 in gather_rows.
-        const std::ptrdiff_t base = mesh_order ? l.first - (W - 1) : std::ptrdiff_t(p / W % 4) * 3 * W;
+        const std::ptrdiff_t base = mesh_order ? l.first - (W - S::shift) : std::ptrdiff_t(p / W % 4) * 3 * W;
         B acc[3][4];
         for (auto& c : acc)
             for (auto& v : c) v = B(real(0));

@@ -15,7 +15,6 @@ struct Args {
     const real* pos[3];
     const real* q;
     std::size_t count;
-    int n;
     real* mesh[3];
     std::ptrdiff_t sy, sz;
     real* out[3];

@@ -144,20 +144,16 @@ template <int D>
 int deepest_nonzero_layer(MeshField<D>& m) {
     const auto v = m.view();
     int deepest = 0;
-    Index<D> lo, hi;
-    for (int d = 0; d < D; ++d) lo[d] = -v.ghost, hi[d] = v.n[d] + v.ghost;
-    Index<D> i = lo;
-    for (;;) {
+    std::array<int, D> extended;
+    for (int d = 0; d < D; ++d) extended[d] = v.n[d] + 2 * v.ghost;
+    for_each_node<D>(extended, [&](Index<D> i) {
         int depth = 0;
-        for (int d = 0; d < D; ++d) depth = std::max(depth, i[d] < 0 ? -i[d] : i[d] >= v.n[d] ? i[d] - v.n[d] + 1 : 0);
-        if (v.at(0, i) != 0) deepest = std::max(deepest, depth);
-        int d = 0;
-        for (; d < D; ++d) {
-            if (++i[d] < hi[d]) break;
-            i[d] = lo[d];
+        for (int d = 0; d < D; ++d) {
+            i[d] -= v.ghost;
+            depth = std::max(depth, i[d] < 0 ? -i[d] : i[d] >= v.n[d] ? i[d] - v.n[d] + 1 : 0);
         }
-        if (d == D) break;
-    }
+        if (v.at(0, i) != 0) deepest = std::max(deepest, depth);
+    });
     return deepest;
 }
 
@@ -180,8 +176,7 @@ void check_reached_layers(const Grid<D>& g, int& tight) {
                 MeshField<D> limited = full;
                 sum_ghosts(full.view(), 0, ghost_rules(g));
                 sum_ghosts(limited.view(), 0, ghost_rules(g), layers);
-                for (std::size_t k = 0; k < full.storage_size(); ++k)
-                    ASSERT_EQ(full.storage(0)[k], limited.storage(0)[k]) << "storage index " << k;
+                ASSERT_TRUE(test::bitwise_equal(full, limited));
             }
     }
 }
