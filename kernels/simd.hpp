@@ -206,6 +206,18 @@ PMF_INLINE Batch<A> load_partial(const real* p) {
     }
 }
 
+/// p[0..N) in the low lanes, zeros above, built lane by lane from the values (N ≤ W, compile
+/// time). For values just computed into a local array, where load_partial's vector load would
+/// read what narrower stores have just written and wait for them to retire (no store-to-load
+/// forwarding): the compiler then takes the values from their registers.
+template <int N, class A>
+PMF_INLINE Batch<A> set_partial(const real* p) {
+    static_assert(N > 0 && N <= width<A>);
+    return [&]<int... L>(std::integer_sequence<int, L...>) PMF_LAMBDA_INLINE {
+        return Batch<A>{(L < N ? p[L < N ? L : 0] : real(0))...};
+    }(std::make_integer_sequence<int, width<A>>{});
+}
+
 /// The S weights of one particle along x as ceil(S/W) batches, zeros past S: one particle's row of
 /// a stencil is then updated (or read) with whole-vector operations instead of S scalar ones.
 template <int S, class A>
@@ -214,10 +226,11 @@ struct RowVector {
     static constexpr int M = (S + W - 1) / W;
     static constexpr int tail = S - (M - 1) * W;
     Batch<A> w[M];
+    /// `weights`: the particle's weights as just computed (ScalarLocation), see set_partial.
     explicit RowVector(const real* weights) {
         static_for<M>([&](auto mc) PMF_LAMBDA_INLINE {
             constexpr int m = decltype(mc)::value;
-            w[m] = load_partial<m == M - 1 ? tail : W, A>(weights + m * W);
+            w[m] = set_partial<m == M - 1 ? tail : W, A>(weights + m * W);
         });
     }
     /// row[0..S) += f · w
