@@ -1,15 +1,22 @@
 // floor/3d/mp4/<variant>: bench/floor_kernels.hpp on a 128³ lattice (smoke: 16³), 1 thread, the
-// AVX-512 build only. Run them beside the engine's kernels in one run:
+// AVX-512 build only. engine_p2m and engine_m2p3 run the engine's kernels (kernels::p2m with the
+// lattice tiles, kernels::m2p) on the same set, where none of the bench set's spread batches
+// occur; engine_*_spread_{x,y,z}, on a set where every batch is one spread along that axis (lanes
+// 4–7 half a cell back: two groups one cell apart), time what a spread batch costs.
+// Run them beside the engine's kernels in one run:
 //   ./pmflow bench --filter '^(floor/|p2m/3d/mp4/simd/lattice|m2p3/3d/mp4/simd/lattice)'
 #include "bench_support.hpp"
 #include "engine/aligned_buffer.hpp"
 #include "engine/isa.hpp"
 #include "engine/mesh.hpp"
+#include "engine/tiling.hpp"
 #include "floor_kernels.hpp"
+#include "kernels/particle_mesh.hpp"
 
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <vector>
 
 namespace pmf::bench {
 
@@ -20,9 +27,11 @@ struct FloorSet {
     std::size_t count = 0;
     AlignedBuffer<real> pos[3], q, out[3];
     MeshField<3> mesh;
+    std::vector<TileRange> tiles;
     real sink = 0;
 
-    FloorSet() {
+    /// spread < 0: every batch a lattice; else every batch spread by one cell along that axis.
+    explicit FloorSet(int spread) {
         n = smoke() ? 16 : 128;
         count = std::size_t(n) * n * n;
         for (auto& b : pos) b.reset(count);
@@ -35,11 +44,17 @@ struct FloorSet {
                     const int c[3] = {i, j, k};
                     // Displacements in [0.05, 0.35] cells, smooth and different for every
                     // particle: every batch of 8 stays a lattice as located.
-                    for (int d = 0; d < 3; ++d)
-                        pos[d].data()[p] = real(c[d] + 0.2 + 0.15 * std::sin(6.283185307179586 * (i + 2 * j + 3 * k) / n + d));
+                    // With a spread axis, lanes 4–7 move half a cell back along it, into the cell
+                    // before their lanes 0–3 (wrapped at the periodic seam).
+                    for (int d = 0; d < 3; ++d) {
+                        double x = c[d] + 0.2 + 0.15 * std::sin(6.283185307179586 * (i + 2 * j + 3 * k) / n + d);
+                        if (d == spread && i % 8 >= 4) x -= 0.5;
+                        pos[d].data()[p] = real(x < 0 ? x + n : x);
+                    }
                     q.data()[p] = real(1 + 0.5 * std::sin(0.001 * double(p)));
                 }
         mesh.reset(Grid<3>::periodic_box(n, 0.0, double(n)), 3, 6);
+        tiles = lattice_tiles(mesh.grid());
         for (int c = 0; c < 3; ++c)
             for (std::size_t k = 0; k < mesh.storage_size(); ++k) mesh.storage(c)[k] = real(std::sin(0.001 * double(k) + c));
     }
@@ -55,16 +70,39 @@ struct FloorSet {
         a.sink = &sink;
         return a;
     }
+    /// The engine's P2M of q into component 0 (accumulated, as p2m_rows does).
+    void engine_p2m() {
+        kernels::P2MArgs<3> a;
+        a.grid = mesh.grid();
+        for (int d = 0; d < 3; ++d) a.pos[d] = pos[d].data();
+        a.count = count;
+        a.values[0] = q.data();
+        a.out = mesh.view();
+        a.tiles = tiles;
+        kernels::p2m("mp4", a);
+    }
+    /// The engine's M2P of the three components.
+    void engine_m2p3() {
+        kernels::M2PArgs<3> a;
+        a.grid = mesh.grid();
+        for (int d = 0; d < 3; ++d) a.pos[d] = pos[d].data();
+        a.count = count;
+        a.ncomp = 3;
+        a.in = mesh.view();
+        for (int c = 0; c < 3; ++c) a.out[c] = out[c].data();
+        kernels::m2p("mp4", a);
+    }
 };
 
-FloorSet& floor_set() {
-    static std::unique_ptr<FloorSet> s;
-    if (!s) s = std::make_unique<FloorSet>();
-    return *s;
+FloorSet& floor_set(int spread) {
+    static std::unique_ptr<FloorSet> s[4];
+    auto& slot = s[spread + 1];
+    if (!slot) slot = std::make_unique<FloorSet>(spread);
+    return *slot;
 }
 
-void bm_floor(benchmark::State& st, const std::function<void(const floor::Args&)>& f) {
-    auto& S = floor_set();
+template <class F>
+void bm_floor(benchmark::State& st, FloorSet& S, F&& f) {
     const auto a = S.args();
     ItemTimer t;
     for (auto _ : st) {
@@ -90,7 +128,19 @@ void register_floor() {
         {"m2p3_loads", [](const floor::Args& a) { floor::m2p3_rows(a, true, false); }},
     };
     for (const auto& [name, f] : variants)
-        add(std::string("floor/3d/mp4/") + name, [f = f](benchmark::State& st) { bm_floor(st, f); });
+        add(std::string("floor/3d/mp4/") + name, [f = f](benchmark::State& st) { bm_floor(st, floor_set(-1), f); });
+    const char* suffix[] = {"", "_spread_x", "_spread_y", "_spread_z"};
+    for (int spread = -1; spread < 3; ++spread) {
+        const std::string name = std::string("floor/3d/mp4/engine_");
+        add(name + "p2m" + suffix[spread + 1], [spread](benchmark::State& st) {
+            auto& S = floor_set(spread);
+            bm_floor(st, S, [&](const floor::Args&) { S.engine_p2m(); });
+        });
+        add(name + "m2p3" + suffix[spread + 1], [spread](benchmark::State& st) {
+            auto& S = floor_set(spread);
+            bm_floor(st, S, [&](const floor::Args&) { S.engine_m2p3(); });
+        });
+    }
 }
 
 } // namespace pmf::bench

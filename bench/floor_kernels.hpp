@@ -1,7 +1,9 @@
 // Formulation floors of the 3D M'4 lattice kernels (floor_kernels.cpp, AVX-512 only): the inner
 // loops of p2m/3d/mp4 and m2p3/3d/mp4 alone, on a set where every batch of 8 particles is a
 // lattice, with none of the engine's control flow (no domain or lattice checks, spread batches,
-// tiles or threads). They bound what the engine's row formulation can reach on this CPU.
+// tiles or threads), and none of its prefetches: on the same set the engine's P2M, which
+// prefetches the lines of the next particle row, is faster than p2m_rows (floor/3d/mp4/engine_p2m
+// in floor_bench.cpp); its M2P3 is slower than m2p3_rows by what its control flow costs.
 #pragma once
 #include "engine/config.hpp"
 
