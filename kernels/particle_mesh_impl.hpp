@@ -120,7 +120,8 @@ struct BatchLocation {
     /// is a lattice (or lattice groups) again. Weights are unchanged (n is an integer). A lane
     /// moves only to cell −1 or n (a crossing by less than a cell), so its footprint stays inside
     /// the ghost layers (≥ reach + 1).
-    void unwrap(const Geometry<D>& g) {
+    bool unwrap(const Geometry<D>& g) {
+        auto moved = Batch<A>(real(0)) != Batch<A>(real(0));
         for (int d = 0; d < D; ++d) {
             if (g.period[d] == 0) continue;
             const real n = g.period[d];
@@ -131,7 +132,9 @@ struct BatchLocation {
             const Batch<A> k = xsimd::select((rel > Batch<A>(n / 2)) && (c == Batch<A>(n - 1)), Batch<A>(-n),
                                              xsimd::select((rel < Batch<A>(-n / 2)) && (c == zero), Batch<A>(n), zero));
             (c + k).store_aligned(cell[d]);
+            moved = moved || (k != zero);
         }
+        return xsimd::any(moved);
     }
     /// lattice(), after unwrap() if the batch is not one as located (the lanes then stay unwrapped
     /// for groups()).
@@ -167,6 +170,21 @@ struct BatchLocation {
             sp.first_node += std::ptrdiff_t(int(lo) - S::shift) * v.stride[d];
         }
         return true;
+    }
+
+    enum class Shape { lattice, spread, neither };
+    /// lattice(), else spread(), tried on the cells as located and, if neither holds and some
+    /// lanes crossed a periodic seam, once more after unwrap(). A batch that spreads as located
+    /// needs no unwrap: its lanes are at most max_span cells apart, which unwrap leaves as they
+    /// are on any mesh of at least 2·max_span cells. (Trying the spread before the unwrap saves
+    /// the unwrap and a second lattice test on every spread batch.)
+    template <class V>
+    Shape shape(const Geometry<D>& g, const V& v, const std::array<int, D>& max_span, Spread& sp) {
+        if (lattice()) return Shape::lattice;
+        if (spread(v, max_span, sp)) return Shape::spread;
+        if (!unwrap(g)) return Shape::neither;
+        if (lattice()) return Shape::lattice;
+        return spread(v, max_span, sp) ? Shape::spread : Shape::neither;
     }
 };
 
@@ -530,13 +548,15 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
                 for (int j = 0; j < W; ++j)
                     if (!keep || k[j] != 0) one(p + j);
         };
+        using Shape = typename BatchLocation<A, S, D>::Shape;
         typename BatchLocation<A, S, D>::Spread sp;
-        const bool lattice = l.in_domain && l.lattice_after_unwrap(c.geo);
+        // The band on the cells as shape() leaves them (unwrapped where it had to).
+        const Shape shape = l.in_domain ? l.shape(c.geo, c.a.out, max_spreads<A, S, D>(), sp) : Shape::neither;
         if (!(l.in_domain && l.slow_axis_within(band_lo, band_hi))) {
             each_lane();
-        } else if (lattice) {
+        } else if (shape == Shape::lattice) {
             deposit_lattice(c, l, p, l.first_node(c.a.out), keep, f);
-        } else if (l.spread(c.a.out, max_spreads<A, S, D>(), sp)) {
+        } else if (shape == Shape::spread) {
             with_spread_x<A, S, D>(sp, [&](auto sx) PMF_LAMBDA_INLINE {
                 deposit_spread<A, S, D, decltype(sx)::value>(c, l, sp, p, keep, f);
             });
@@ -728,14 +748,13 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
         std::size_t p = b;
         for (; p + W <= e; p += W) {
             BatchLocation<A, S, D> l(geo, a.pos, p);
+            using Shape = typename BatchLocation<A, S, D>::Shape;
             typename BatchLocation<A, S, D>::Spread sp;
             Batch<A> out[max_fields];
-            if (!l.in_domain) {
-                for (int k = 0; k < W; ++k) one(p + k);
-                continue;
-            } else if (l.lattice_after_unwrap(geo)) {
+            const Shape shape = l.in_domain ? l.shape(geo, a.in, max_spreads<A, S, D>(), sp) : Shape::neither;
+            if (shape == Shape::lattice) {
                 gather_lattice(a, l, aligned_rows, l.first_node(a.in), out);
-            } else if (l.spread(a.in, max_spreads<A, S, D>(), sp)) {
+            } else if (shape == Shape::spread) {
                 with_spread_x<A, S, D>(sp, [&](auto sx) PMF_LAMBDA_INLINE {
                     gather_spread<A, S, D, decltype(sx)::value>(a, l, aligned_rows, sp, out);
                 });
