@@ -296,6 +296,14 @@ PMF_INLINE void prefetch_next_row(const real* first, const V& v) {
     }
 }
 
+/// Offset that makes prefetch_next_row, given a spread footprint's first node, prefetch the row past
+/// that footprint (its span_y extra rows in y).
+template <int D, class Sp, class V>
+PMF_INLINE std::ptrdiff_t spread_rows_past(const Sp& sp, const V& v) {
+    if constexpr (D >= 2) return sp.span[1] * v.stride[1];
+    else return 0;
+}
+
 // ---------------------------------------------------------------------------------------------- P2M
 
 template <int D>
@@ -357,6 +365,7 @@ PMF_INLINE void deposit_spread(const P2MContext<D>& c, const BatchLocation<A, S,
         Batch<A> q = Batch<A>::load_unaligned(c.a.values[f] + p);
         if (keep) q *= *keep;
         real* const out = c.a.out.comp(f) + sp.first_node;
+        prefetch_next_row<S, D, 1>(out + spread_rows_past<D>(sp, c.a.out), c.a.out);
         for_each_spread_row<D, A>(
             s, sp.span, u[D > 1 ? 1 : 0], u[D > 2 ? 2 : 0], c.a.out,
             [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE { deposit_row<s + SX, A>(out + row, ux, wr); },
@@ -724,6 +733,8 @@ PMF_INLINE void gather_spread(const M2PArgs<D>& args, const BatchLocation<A, S, 
     const auto rows = [&](auto&& g) PMF_LAMBDA_INLINE {
         for_each_spread_row<D, A>(s, sp.span, u[D > 1 ? 1 : 0], u[D > 2 ? 2 : 0], args.in, g);
     };
+    for (int f = 0; f < args.ncomp; ++f)
+        prefetch_next_row<S, D, 0>(args.in.comp(f) + sp.first_node + spread_rows_past<D>(sp, args.in), args.in);
     gather_at<A, s + SX>(args, aligned_rows, sp.first_node, u[0], rows, out);
 }
 
