@@ -1,8 +1,9 @@
-// floor/3d/mp4/<variant>: bench/floor_kernels.hpp on a 128³ lattice (smoke: 16³), 1 thread, the
-// AVX-512 build only. engine_p2m and engine_m2p3 run the engine's kernels (kernels::p2m with the
-// lattice tiles, kernels::m2p) on the same set, where none of the bench set's spread batches
-// occur; engine_*_spread_{x,y,z}, on a set where every batch is one spread along that axis (lanes
-// 4–7 half a cell back: two groups one cell apart), time what a spread batch costs.
+// floor/3d/mp4/<variant>: bench/floor_kernels.hpp on a 128³ lattice (smoke: 16³), 1 thread, in
+// builds whose ISA list has AVX-512, on AVX-512 CPUs. engine_p2m and engine_m2p3 run the engine's
+// kernels (kernels::p2m with the lattice tiles, kernels::m2p) on the same set, where none of the
+// bench set's spread batches occur; engine_*_spread_{x,y,z}, on a set where every batch is one
+// spread along that axis (lanes 4–7 half a cell back: two groups one cell apart), time what a
+// spread batch costs. The engine_* variants run on any CPU.
 // Run them beside the engine's kernels in one run:
 //   ./pmflow bench --filter '^(floor/|p2m/3d/mp4/simd/lattice|m2p3/3d/mp4/simd/lattice)'
 #include "bench_support.hpp"
@@ -117,18 +118,8 @@ void bm_floor(benchmark::State& st, FloorSet& S, F&& f) {
 } // namespace
 
 void register_floor() {
-    if (!cpu_supports(Isa::avx512)) return; // floor_kernels.cpp is AVX-512 code
-    using F = std::function<void(const floor::Args&)>;
-    const std::pair<const char*, F> variants[] = {
-        {"locate", [](const floor::Args& a) { floor::locate(a); }},
-        {"p2m_rows", [](const floor::Args& a) { floor::p2m_rows(a, true); }},
-        {"p2m_rows_l1", [](const floor::Args& a) { floor::p2m_rows(a, false); }},
-        {"m2p3_rows", [](const floor::Args& a) { floor::m2p3_rows(a, true, true); }},
-        {"m2p3_rows_l1", [](const floor::Args& a) { floor::m2p3_rows(a, false, true); }},
-        {"m2p3_loads", [](const floor::Args& a) { floor::m2p3_rows(a, true, false); }},
-    };
-    for (const auto& [name, f] : variants)
-        add(std::string("floor/3d/mp4/") + name, [f = f](benchmark::State& st) { bm_floor(st, floor_set(-1), f); });
+    // The engine's kernels on the floor sets run on any CPU (they dispatch to its ISA); the loops
+    // alone only where floor_kernels.cpp's AVX-512 code can run.
     const char* suffix[] = {"", "_spread_x", "_spread_y", "_spread_z"};
     for (int spread = -1; spread < 3; ++spread) {
         const std::string name = std::string("floor/3d/mp4/engine_");
@@ -141,6 +132,18 @@ void register_floor() {
             bm_floor(st, S, [&](const floor::Args&) { S.engine_m2p3(); });
         });
     }
+    if (!cpu_supports(Isa::avx512)) return;
+    using F = std::function<void(const floor::Args&)>;
+    const std::pair<const char*, F> variants[] = {
+        {"locate", [](const floor::Args& a) { floor::locate(a); }},
+        {"p2m_rows", [](const floor::Args& a) { floor::p2m_rows(a, true); }},
+        {"p2m_rows_l1", [](const floor::Args& a) { floor::p2m_rows(a, false); }},
+        {"m2p3_rows", [](const floor::Args& a) { floor::m2p3_rows(a, true, true); }},
+        {"m2p3_rows_l1", [](const floor::Args& a) { floor::m2p3_rows(a, false, true); }},
+        {"m2p3_loads", [](const floor::Args& a) { floor::m2p3_rows(a, true, false); }},
+    };
+    for (const auto& [name, f] : variants)
+        add(std::string("floor/3d/mp4/") + name, [f = f](benchmark::State& st) { bm_floor(st, floor_set(-1), f); });
 }
 
 } // namespace pmf::bench
