@@ -119,7 +119,7 @@ struct BatchLocation {
     /// They then touch ghost nodes, which M2P reads filled and P2M's caller folds, and the batch
     /// is a lattice (or lattice groups) again. Weights are unchanged (n is an integer). A lane
     /// moves only to cell −1 or n (a crossing by less than a cell), so its footprint stays inside
-    /// the ghost layers (≥ reach + 1).
+    /// the ghost layers (≥ reach + 1). True if it moved a lane.
     bool unwrap(const Geometry<D>& g) {
         auto moved = Batch<A>(real(0)) != Batch<A>(real(0));
         for (int d = 0; d < D; ++d) {
