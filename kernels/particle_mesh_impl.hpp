@@ -136,13 +136,9 @@ struct BatchLocation {
         }
         return xsimd::any(moved);
     }
-    /// lattice(), after unwrap() if the batch is not one as located (the lanes then stay unwrapped
-    /// for groups()).
-    bool lattice_after_unwrap(const Geometry<D>& g) {
-        if (lattice()) return true;
-        unwrap(g);
-        return lattice();
-    }
+    /// lattice(), after unwrap() if the batch is not one as located and some lane crossed a
+    /// periodic seam (the lanes then stay unwrapped, for the band check that follows).
+    bool lattice_after_unwrap(const Geometry<D>& g) { return lattice() || (unwrap(g) && lattice()); }
 
     /// The lanes' cells as a lattice plus a small offset per axis: e_d = cell_d − (d = 0 ? lane : 0)
     /// − min over the lanes, in [0, span_d]. Where the displacement varies inside the batch (it
