@@ -1,8 +1,12 @@
 # pmf::kernels — stencils, P2M/M2P, remeshing, mesh operators, Poisson solvers, integrators.
-# Tuned kernels live in <kernel>_impl.hpp as templates on the xsimd architecture and are compiled
-# once per ISA of PMF_ISA_LIST (only those files get ISA flags); <kernel>.cpp dispatches at run time.
+# Tuned kernels live in <kernel>_impl.hpp as templates on the xsimd architecture, in structs
+# <Struct><Isa I, int D>. Each (struct, D, ISA of PMF_ISA_LIST) is compiled as its own translation
+# unit with that ISA's flags only, so that the build compiles them side by side (one unit holding
+# every dimension of P2M and M2P took 796 s of CPU under the sanitizers, 2026-12-20, and was most of
+# CI's critical path); <kernel>.cpp dispatches at run time.
 set(PMF_TUNED_KERNELS
-  "particle_mesh:ParticleMeshKernel"
+  "particle_mesh:P2MKernel"
+  "particle_mesh:M2PKernel"
   "remesh_split:SplitRemeshKernel"
 )
 
@@ -29,11 +33,13 @@ foreach(entry IN LISTS PMF_TUNED_KERNELS)
   list(GET parts 0 KERNEL)
   list(GET parts 1 STRUCT)
   foreach(isa IN LISTS PMF_ISA_LIST)
-    set(ISA ${isa})
-    set(src ${CMAKE_CURRENT_BINARY_DIR}/arch/${KERNEL}_${isa}.cpp)
-    configure_file(arch/instantiate.cpp.in ${src} @ONLY)
-    target_sources(pmf_kernels PRIVATE ${src})
-    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${PMF_FLAGS_${isa}}")
+    foreach(DIM 1 2 3)
+      set(ISA ${isa})
+      set(src ${CMAKE_CURRENT_BINARY_DIR}/arch/${STRUCT}_${DIM}d_${isa}.cpp)
+      configure_file(arch/instantiate.cpp.in ${src} @ONLY)
+      target_sources(pmf_kernels PRIVATE ${src})
+      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${PMF_FLAGS_${isa}}")
+    endforeach()
   endforeach()
 endforeach()
 foreach(isa IN LISTS PMF_ISA_LIST)

@@ -76,7 +76,7 @@ void p2m(std::string_view stencil, const P2MArgs<D>& a, Isa isa) {
     s.tile_deferred.assign(a.tiles.size(), 0);
     const P2MScratch scratch{s.deferred.data(), s.tile_deferred.data()};
     const std::size_t bad =
-        dispatch_isa<ParticleMeshKernel>(isa, [&]<class K>() { return K::p2m(id, a, scratch); });
+        dispatch_isa<P2MKernel, D>(isa, [&]<class K>() { return K::p2m(id, a, scratch); });
     if (bad != no_particle) outside("p2m", a.grid, a.pos, bad);
 }
 template <int D>
@@ -87,7 +87,7 @@ template <int D>
 void m2p(std::string_view stencil, const M2PArgs<D>& a, Isa isa) {
     check_args(stencil, a, "m2p");
     const int id = stencil_id(stencil, "m2p");
-    const std::size_t bad = dispatch_isa<ParticleMeshKernel>(isa, [&]<class K>() { return K::m2p(id, a); });
+    const std::size_t bad = dispatch_isa<M2PKernel, D>(isa, [&]<class K>() { return K::m2p(id, a); });
     if (bad != no_particle) outside("m2p", a.grid, a.pos, bad);
 }
 template <int D>

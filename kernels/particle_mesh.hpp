@@ -70,14 +70,13 @@ struct P2MScratch {
     std::uint8_t* deferred = nullptr;       ///< one byte per particle, zero on entry and on exit
     std::uint32_t* tile_deferred = nullptr; ///< one counter per tile, zero on entry
 };
-template <Isa I>
-struct ParticleMeshKernel {
-    static std::size_t p2m(int stencil, const P2MArgs<1>& a, const P2MScratch& s);
-    static std::size_t p2m(int stencil, const P2MArgs<2>& a, const P2MScratch& s);
-    static std::size_t p2m(int stencil, const P2MArgs<3>& a, const P2MScratch& s);
-    static std::size_t m2p(int stencil, const M2PArgs<1>& a);
-    static std::size_t m2p(int stencil, const M2PArgs<2>& a);
-    static std::size_t m2p(int stencil, const M2PArgs<3>& a);
+template <Isa I, int D>
+struct P2MKernel {
+    static std::size_t p2m(int stencil, const P2MArgs<D>& a, const P2MScratch& s);
+};
+template <Isa I, int D>
+struct M2PKernel {
+    static std::size_t m2p(int stencil, const M2PArgs<D>& a);
 };
 
 /// Argument checks shared by the tuned and reference kernels (throw pmf::Error naming `where`).

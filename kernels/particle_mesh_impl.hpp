@@ -778,24 +778,17 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
 
 } // namespace pm_detail
 
-#define PMF_PM_DEFINE(D)                                                                                     \
-    template <Isa I>                                                                                         \
-    std::size_t ParticleMeshKernel<I>::p2m(int s, const P2MArgs<D>& a, const P2MScratch& scratch) {          \
-        std::size_t bad = no_particle;                                                                       \
-        dispatch_stencil_id(s, [&]<class S>() {                                                              \
-            bad = pm_detail::p2m_run<typename simd::ArchOf<I>::type, S, D>(a, scratch);                      \
-        });                                                                                                  \
-        return bad;                                                                                          \
-    }                                                                                                        \
-    template <Isa I>                                                                                         \
-    std::size_t ParticleMeshKernel<I>::m2p(int s, const M2PArgs<D>& a) {                                     \
-        std::size_t bad = no_particle;                                                                       \
-        dispatch_stencil_id(s, [&]<class S>() { bad = pm_detail::m2p_run<typename simd::ArchOf<I>::type, S, D>(a); }); \
-        return bad;                                                                                          \
-    }
-PMF_PM_DEFINE(1)
-PMF_PM_DEFINE(2)
-PMF_PM_DEFINE(3)
-#undef PMF_PM_DEFINE
+template <Isa I, int D>
+std::size_t P2MKernel<I, D>::p2m(int s, const P2MArgs<D>& a, const P2MScratch& scratch) {
+    std::size_t bad = no_particle;
+    dispatch_stencil_id(s, [&]<class S>() { bad = pm_detail::p2m_run<typename simd::ArchOf<I>::type, S, D>(a, scratch); });
+    return bad;
+}
+template <Isa I, int D>
+std::size_t M2PKernel<I, D>::m2p(int s, const M2PArgs<D>& a) {
+    std::size_t bad = no_particle;
+    dispatch_stencil_id(s, [&]<class S>() { bad = pm_detail::m2p_run<typename simd::ArchOf<I>::type, S, D>(a); });
+    return bad;
+}
 
 } // namespace pmf::kernels

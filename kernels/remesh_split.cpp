@@ -285,7 +285,7 @@ void remesh_sweep(std::string_view stencil, const SweepArgs<D>& a, Isa isa) {
     const std::size_t total = per * std::size_t(omp_get_max_threads());
     if (t_scratch.buf.size() < total) t_scratch.buf.reset(total);
     const std::size_t bad =
-        dispatch_isa<SplitRemeshKernel>(isa, [&]<class K>() { return K::sweep(id, a, cap, t_scratch.buf.data(), per); });
+        dispatch_isa<SplitRemeshKernel, D>(isa, [&]<class K>() { return K::sweep(id, a, cap, t_scratch.buf.data(), per); });
     if (bad != ~std::size_t(0)) {
         check_sweep(stencil, a, "remesh_sweep"); // names the displacement and the limit
         fail("remesh_sweep", "line ", bad, " has a displacement the sweep cannot take");

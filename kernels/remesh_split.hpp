@@ -69,11 +69,9 @@ void fold_line(real* buf, int lanes, int n, int G, Ghost low, Ghost high);
 /// `G_cap` nodes; each line sizes its own margin from its displacements. Returns the first line
 /// whose displacement is non-finite or too large for G_cap (~0 if none), which the dispatcher
 /// turns into an error.
-template <Isa I>
+template <Isa I, int D>
 struct SplitRemeshKernel {
-    static std::size_t sweep(int stencil, const SweepArgs<1>& a, int G_cap, real* scratch, std::size_t scratch_per_thread);
-    static std::size_t sweep(int stencil, const SweepArgs<2>& a, int G_cap, real* scratch, std::size_t scratch_per_thread);
-    static std::size_t sweep(int stencil, const SweepArgs<3>& a, int G_cap, real* scratch, std::size_t scratch_per_thread);
+    static std::size_t sweep(int stencil, const SweepArgs<D>& a, int G_cap, real* scratch, std::size_t scratch_per_thread);
 };
 
 /// Checks shapes and rules only (no pass over the displacements); returns the margin cap.

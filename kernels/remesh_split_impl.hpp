@@ -363,18 +363,11 @@ std::size_t sweep_run(const SweepArgs<D>& a, int G_cap, real* scratch, std::size
 
 } // namespace split_detail
 
-#define PMF_SPLIT_DEFINE(D)                                                                                  \
-    template <Isa I>                                                                                         \
-    std::size_t SplitRemeshKernel<I>::sweep(int s, const SweepArgs<D>& a, int G, real* scratch, std::size_t per) { \
-        std::size_t bad = ~std::size_t(0);                                                                   \
-        dispatch_stencil_id(s, [&]<class S>() {                                                              \
-            bad = split_detail::sweep_run<typename simd::ArchOf<I>::type, S, D>(a, G, scratch, per);        \
-        });                                                                                                  \
-        return bad;                                                                                          \
-    }
-PMF_SPLIT_DEFINE(1)
-PMF_SPLIT_DEFINE(2)
-PMF_SPLIT_DEFINE(3)
-#undef PMF_SPLIT_DEFINE
+template <Isa I, int D>
+std::size_t SplitRemeshKernel<I, D>::sweep(int s, const SweepArgs<D>& a, int G, real* scratch, std::size_t per) {
+    std::size_t bad = ~std::size_t(0);
+    dispatch_stencil_id(s, [&]<class S>() { bad = split_detail::sweep_run<typename simd::ArchOf<I>::type, S, D>(a, G, scratch, per); });
+    return bad;
+}
 
 } // namespace pmf::kernels
