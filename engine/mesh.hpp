@@ -200,7 +200,7 @@ void fill_ghosts(const MeshView<D>& v, int c, const std::type_identity_t<GhostRu
 /// image (periodic copy or mirror with sign), then zeroes the ghosts. The adjoint of fill_ghosts;
 /// P2M calls it so that mass deposited across a boundary is not lost. With `layers` ≥ 0 only the
 /// innermost min(layers, ghost) layers are folded: the caller guarantees that the others are zero
-/// (a zeroed mesh that received a P2M reaching `layers` ghosts, p2m_ghost_layers), and the fold
+/// (a zeroed mesh that received a P2M reaching `layers` ghosts, mesh_ghost_layers), and the fold
 /// then walks the ghost volume the deposit can touch instead of all of it.
 template <int D>
 void sum_ghosts(const MeshView<D>& v, int c, const std::type_identity_t<GhostRules<D>>& rules, int layers = -1);

@@ -11,8 +11,9 @@
 // contributions are formed in registers and written with unaligned vector loads/stores. Where the
 // lanes' cells depart from a lattice by up to 2 cells per axis (the displacement varies inside the
 // batch), they share one footprint s + spread nodes wide per axis with each lane's weights at its
-// own offset; beyond that, a scalar path. P2M runs tiles (slabs) in two colours, without atomics or per-thread grid copies, so
-// the result is bitwise identical for any thread count. Reference: kernels/reference/particle_mesh.hpp.
+// own offset; beyond that, a scalar path. P2M runs tiles (slabs) in two colours, without atomics or
+// per-thread grid copies, so the result is bitwise identical for any thread count. Reference:
+// kernels/reference/particle_mesh.hpp.
 #pragma once
 #include "engine/isa.hpp"
 #include "engine/mesh.hpp"
@@ -50,17 +51,17 @@ struct M2PArgs {
 /// Tuned kernels, on the active ISA (or `isa`).
 template <int D>
 void p2m(std::string_view stencil, const P2MArgs<D>& args);
-
-/// Ghost layers a P2M with this stencil may write into (reach + 1: a particle at x = hi, or a
-/// lattice lane unwrapped across a periodic seam): what its target needs, and all that sum_ghosts
-/// has to fold after it on a zeroed mesh.
-int p2m_ghost_layers(std::string_view stencil);
 template <int D>
 void p2m(std::string_view stencil, const P2MArgs<D>& args, Isa isa);
 template <int D>
 void m2p(std::string_view stencil, const M2PArgs<D>& args);
 template <int D>
 void m2p(std::string_view stencil, const M2PArgs<D>& args, Isa isa);
+
+/// Ghost layers that P2M with this stencil may write into and that M2P reads (reach + 1: a particle
+/// at x = hi, or a lattice lane unwrapped across a periodic seam): what a P2M target or an M2P
+/// source needs (both check it), and all that sum_ghosts has to fold after a P2M on a zeroed mesh.
+int mesh_ghost_layers(std::string_view stencil);
 
 /// Per-ISA kernels behind p2m()/m2p(), defined in particle_mesh_impl.hpp. They take a validated
 /// stencil index and caller-owned scratch, and return the first particle outside the domain (or

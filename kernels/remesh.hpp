@@ -71,7 +71,7 @@ RemeshReport remesh(ParticleSet<D, F...>& set, std::span<const TileRange> tiles,
     a.tiles = tiles;
     p2m(options.stencil, a);
     // On the zeroed mesh only the layers the stencil reaches hold deposits.
-    const int layers = p2m_ghost_layers(options.stencil);
+    const int layers = mesh_ghost_layers(options.stencil);
     for (int c = 0; c < ncomp; ++c) sum_ghosts(work.view(), c, rules[c], layers);
 
     RemeshReport report;

@@ -119,8 +119,7 @@ class Advect final : public Simulation {
         m_want_pictures = s.get_strings("output.pictures");
         m_write_particles = s.get_bool("output.particles");
 
-        const int ghosts = dispatch_stencil(m_stencil, []<class S>() { return reach<S> + 1; });
-        m_work.reset(m_grid, 1, std::max(ghosts, 2));
+        m_work.reset(m_grid, 1, std::max(mesh_ghost_layers(m_stencil), 2));
         m_rules = {ghost_rules(m_grid, Ghost::even)};
         // Initial particles: one per node.
         auto v = m_work.view();
@@ -281,7 +280,7 @@ class Advect final : public Simulation {
         a.out = m_work.view();
         a.tiles = m_tiles;
         p2m(m_stencil, a);
-        sum_ghosts(m_work.view(), 0, m_rules[0]);
+        sum_ghosts(m_work.view(), 0, m_rules[0], mesh_ghost_layers(m_stencil));
         m_mesh_valid = true;
     }
     void diffuse(double dt) {

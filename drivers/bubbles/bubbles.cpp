@@ -231,9 +231,8 @@ class Bubbles final : public Simulation {
         m_mu_varies = m_viscosity && (m_nu_kin > 0 ? (m_multi || m_carried || m_rho_in != m_rho_out) : m_mu_in != m_mu_out);
 
         // Meshes and solvers: only what the listed effects need.
-        const int gs = std::max(dispatch_stencil(m_stencil, []<class S>() { return reach<S> + 1; }),
-                                dispatch_stencil(m_m2p_stencil, []<class S>() { return reach<S> + 1; }));
-        const int gr = dispatch_stencil(m_redist_stencil, []<class S>() { return reach<S> + 1; });
+        const int gs = std::max(mesh_ghost_layers(m_stencil), mesh_ghost_layers(m_m2p_stencil));
+        const int gr = mesh_ghost_layers(m_redist_stencil);
         const int G = std::max({gs, gr, m_order / 2});
         m_q.reset(m_grid, 3, G);
         m_ws.reset(m_grid, 1, G);
@@ -1087,7 +1086,7 @@ class Bubbles final : public Simulation {
                 a.out = m_ws.view();
                 a.tiles = m_tiles;
                 p2m(m_stencil, a);
-                sum_ghosts(m_ws.view(), 0, m_rule_w_fold);
+                sum_ghosts(m_ws.view(), 0, m_rule_w_fold, mesh_ghost_layers(m_stencil));
             }
             velocity(m_ws, 0);
             to_particles(m_stage_set, kx.data());
@@ -1127,8 +1126,10 @@ class Bubbles final : public Simulation {
         a.out = m_q.view();
         a.tiles = m_tiles;
         p2m(m_stencil, a);
-        sum_ghosts(m_q.view(), QW, m_rule_w_fold);
-        for (int c = 1; c < m_ncarried; ++c) sum_ghosts(m_q.view(), c, m_rule_phi);
+        // On the zeroed mesh only the layers the stencil reaches hold deposits.
+        const int layers = mesh_ghost_layers(m_stencil);
+        sum_ghosts(m_q.view(), QW, m_rule_w_fold, layers);
+        for (int c = 1; c < m_ncarried; ++c) sum_ghosts(m_q.view(), c, m_rule_phi, layers);
         m_geo_valid = false;
     }
 

@@ -146,7 +146,7 @@ class Vic final : public Simulation {
         m_reference_until = s.get_real("reference.until");
 
         // Meshes: only what the listed effects need.
-        const int g = std::max(dispatch_stencil(m_stencil, []<class S>() { return reach<S> + 1; }), m_order / 2);
+        const int g = std::max(mesh_ghost_layers(m_stencil), m_order / 2);
         m_w.reset(m_grid, W, g);
         m_u.reset(m_grid, D, g);
         if (m_stretching || m_diffusion) m_rhs.reset(m_grid, W, g);
@@ -509,7 +509,7 @@ class Vic final : public Simulation {
         a.out = m_w.view();
         a.tiles = m_tiles;
         p2m(m_stencil, a);
-        for (int c = 0; c < W; ++c) sum_ghosts(m_w.view(), c, m_rules);
+        for (int c = 0; c < W; ++c) sum_ghosts(m_w.view(), c, m_rules, mesh_ghost_layers(m_stencil));
     }
 
     /// Components [0, nc) of a mesh field (u, or the source terms) → values at the positions of p.

@@ -157,7 +157,7 @@ int deepest_nonzero_layer(MeshField<D>& m) {
     return deepest;
 }
 
-/// remesh() folds only p2m_ghost_layers(stencil) ghost layers of its zeroed mesh: P2M must leave
+/// remesh() folds only mesh_ghost_layers(stencil) ghost layers of its zeroed mesh: P2M must leave
 /// the others zero, and the limited fold must then give the full fold's field bit for bit.
 template <int D>
 void check_reached_layers(const Grid<D>& g, int& tight) {
@@ -169,7 +169,7 @@ void check_reached_layers(const Grid<D>& g, int& tight) {
                              " D=" + std::to_string(D));
                 MeshField<D> full(g, 1, ghosts);
                 p2m(s, c.p2m_args(full.view(), 1), isa);
-                const int layers = p2m_ghost_layers(s);
+                const int layers = mesh_ghost_layers(s);
                 const int deepest = deepest_nonzero_layer(full);
                 EXPECT_LE(deepest, layers);
                 tight += deepest == layers;
@@ -189,7 +189,7 @@ TEST(ParticleMesh, FoldOfTheReachedGhostLayersIsTheFullFold) {
     check_reached_layers(test_grid<3>(), tight);
     EXPECT_GT(tight, 0);
     // The limit is below the mesh's ghosts for every stencil but Λ8,4, so the test folds fewer.
-    EXPECT_LT(p2m_ghost_layers("mp4"), ghosts);
+    EXPECT_LT(mesh_ghost_layers("mp4"), ghosts);
 }
 
 TEST(ParticleMesh, UntiledLatticeMatchesTiled) {
