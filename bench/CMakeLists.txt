@@ -18,7 +18,7 @@ target_link_libraries(bench_drivers PRIVATE pmf::drivers)
 target_compile_definitions(bench_drivers PRIVATE PMF_DEFAULT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(PMF_BUILD_TESTS)
-  foreach(op p2m m2p m2p3 remesh remesh_split sort)
+  foreach(op p2m m2p m2p3 remesh remesh_split sort ghosts)
     foreach(d 2d 3d)
       add_test(NAME smoke_bench_${op}_${d}
         COMMAND bench_kernels --benchmark_filter=^${op}/${d}/ --benchmark_min_time=0.001)

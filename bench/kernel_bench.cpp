@@ -202,6 +202,34 @@ void bm_remesh_split(benchmark::State& st, std::string stencil, bool reference) 
     st.counters["ns_per_particle"] = t.ns_per(double(g.nodes()), st);
 }
 
+/// Ghost fill (before M2P) or fold (after P2M) of one component with the M'4 layers (reach + 1 = 3),
+/// on the periodic bench grid or with walls along the last axis (even below, odd above); the counter
+/// is per ghost node.
+template <int D>
+void bm_ghosts(benchmark::State& st, bool sum, bool walls) {
+    const auto g = bench_grid<D>();
+    const int layers = kernels::mesh_ghost_layers("mp4");
+    MeshField<D> f(g, 1, layers);
+    GhostRules<D> r = ghost_rules(g);
+    if (walls) r[D - 1] = {Ghost::even, Ghost::odd};
+    for_each_node<D>(g.n, [&](const Index<D>& i) { f.view().at(0, i) = real(1 + i[0] % 7); });
+    double ghost_nodes = 1, interior = 1;
+    for (int d = 0; d < D; ++d) {
+        ghost_nodes *= g.n[d] + 2 * layers;
+        interior *= g.n[d];
+    }
+    ghost_nodes -= interior;
+    bench::ItemTimer t;
+    for (auto _ : st) {
+        t.start();
+        if (sum) sum_ghosts(f.view(), 0, r, layers);
+        else fill_ghosts(f.view(), 0, r);
+        benchmark::ClobberMemory();
+        t.stop();
+    }
+    st.counters["ns_per_node"] = t.ns_per(ghost_nodes, st);
+}
+
 /// Binning (counting sort by cell) + applying the permutation to the 3 + D columns.
 template <int D>
 void bm_sort(benchmark::State& st, bool shuffled) {
@@ -237,6 +265,10 @@ void register_dim() {
             add("remesh/" + dd + s + impl + "/lattice", [=](benchmark::State& st) { bm_remesh<D>(st, s, ref, false); });
             add("remesh_split/" + dd + s + impl + "/lattice", [=](benchmark::State& st) { bm_remesh_split<D>(st, s, ref); });
         }
+    for (bool sum : {false, true})
+        for (bool walls : {false, true})
+            add(std::string("ghosts/") + dd + (sum ? "sum" : "fill") + (walls ? "/walls" : "/periodic"),
+                [=](benchmark::State& st) { bm_ghosts<D>(st, sum, walls); });
     for (bool shuf : {false, true})
         add("sort/" + dd + "cells/simd" + (shuf ? "/shuffled" : "/lattice"), [=](benchmark::State& st) { bm_sort<D>(st, shuf); });
 }

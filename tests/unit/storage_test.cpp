@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <numeric>
 #include <random>
+#include <utility>
 
 using namespace pmf;
 
@@ -142,6 +143,72 @@ TEST(MeshField, GhostSumFoldsImagesAndIsTheAdjointOfFill) {
         EXPECT_NEAR(lhs, rhs, 1e-12) << to_string(wall);
         EXPECT_EQ(wv.at(0, {-1, 2}), 0.0); // ghosts cleared
     }
+}
+
+/// The image of extended index i along one axis of n nodes, and its sign, by the rule of that side:
+/// periodic i ± n, even / odd mirror about node 0 or n − 1 (odd: −1). The definition that
+/// fill_ghosts applies axis by axis and sum_ghosts transposes.
+std::pair<int, double> ghost_image(int i, int n, const std::array<Ghost, 2>& r) {
+    if (i >= 0 && i < n) return {i, 1.0};
+    const Ghost g = r[i < 0 ? 0 : 1];
+    if (g == Ghost::periodic) return {i < 0 ? i + n : i - n, 1.0};
+    return {i < 0 ? -i : 2 * (n - 1) - i, g == Ghost::odd ? -1.0 : 1.0};
+}
+
+TEST(MeshField, GhostFillAndSumIn3DMatchTheNodeByNodeDefinition) {
+    // The 2D tests above cover the rules; this one covers 3D edges and corners, which fill_ghosts
+    // and sum_ghosts reach in one pass per axis, against the definition node by node.
+    // fill_ghosts: every ghost node (faces, edges, corners) equals Π_d sign_d · u(image), exactly.
+    // sum_ghosts: every interior node equals the sum of sign · w over the extended nodes whose image
+    // it is, and 0 on an odd wall; ghosts end at 0. Edges and corners reach their image in one fold
+    // per axis, so the sums associate differently from this loop: 1e-14 on sums of |w| ≤ 1.
+    auto g = Grid<3>::make({7, 6, 5}, {0, 0, 0}, {1, 1, 1}, {true, false, false}); // 7 x 7 x 6 nodes
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> U(-1, 1);
+    const Ghost walls[] = {Ghost::even, Ghost::odd};
+    for (int ghost : {1, 2, 3})
+        for (Ghost y0 : walls)
+            for (Ghost z1 : walls) {
+                GhostRules<3> r{{{Ghost::periodic, Ghost::periodic}, {y0, Ghost::even}, {Ghost::odd, z1}}};
+                MeshField<3> u(g, 1, ghost), w(g, 1, ghost);
+                auto uv = u.view(), wv = w.view();
+                for_each_node<3>(uv.n, [&](const Index<3>& i) { uv.at(0, i) = U(rng); });
+                fill_ghosts(uv, 0, r);
+                Index<3> i;
+                MeshField<3> folded(g, 1, ghost);
+                auto fv = folded.view();
+                for (i[2] = -ghost; i[2] < uv.n[2] + ghost; ++i[2])
+                    for (i[1] = -ghost; i[1] < uv.n[1] + ghost; ++i[1])
+                        for (i[0] = -ghost; i[0] < uv.n[0] + ghost; ++i[0]) {
+                            Index<3> m;
+                            double sign = 1;
+                            for (int d = 0; d < 3; ++d) {
+                                const auto [j, sg] = ghost_image(i[d], uv.n[d], r[d]);
+                                m[d] = j;
+                                sign *= sg;
+                            }
+                            // The fold clears the nodes of an odd wall and drops what lands there.
+                            bool on_odd_wall = false;
+                            for (int d = 0; d < 3; ++d)
+                                on_odd_wall = on_odd_wall || (r[d][0] == Ghost::odd && m[d] == 0) ||
+                                              (r[d][1] == Ghost::odd && m[d] == uv.n[d] - 1);
+                            if (m != i)
+                                ASSERT_EQ(uv.at(0, i), sign * uv.at(0, m))
+                                    << "ghost " << ghost << " at " << i[0] << "," << i[1] << "," << i[2];
+                            wv.at(0, i) = U(rng);
+                            if (!on_odd_wall) fv.at(0, m) += sign * wv.at(0, i);
+                        }
+                sum_ghosts(wv, 0, r);
+                for (i[2] = -ghost; i[2] < uv.n[2] + ghost; ++i[2])
+                    for (i[1] = -ghost; i[1] < uv.n[1] + ghost; ++i[1])
+                        for (i[0] = -ghost; i[0] < uv.n[0] + ghost; ++i[0]) {
+                            bool inside = true;
+                            for (int d = 0; d < 3; ++d) inside = inside && i[d] >= 0 && i[d] < uv.n[d];
+                            const double want = inside ? fv.at(0, i) : 0.0;
+                            ASSERT_NEAR(wv.at(0, i), want, 1e-14) // the fold's sums in another order
+                                << "ghost " << ghost << " at " << i[0] << "," << i[1] << "," << i[2];
+                        }
+            }
 }
 
 TEST(MeshField, BadGhostRulesAreErrors) {
