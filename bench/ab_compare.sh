@@ -10,6 +10,6 @@ filter=$1 a=$2 b=$3 rounds=${4:-3}
 for _ in $(seq "$rounds"); do
   for bin in "$a" "$b"; do
     OMP_NUM_THREADS=1 "$bin" --benchmark_filter="$filter" --benchmark_min_time=0.3 2>/dev/null |
-      awk -v bin="$bin" '/ns_per_[a-z_]*=/ { v = $NF; sub("ns_per_[a-z_]*=", "", v); print bin, $1, v }'
+      awk -v bin="$bin" '{ for (i = 2; i <= NF; ++i) if ($i ~ /^ns_per_[a-z_]*=/) { v = $i; sub("ns_per_[a-z_]*=", "", v); print bin, $1, v } }'
   done
 done | sort -k1,1 -k2,2 -k3,3g | awk '!seen[$1 " " $2]++'

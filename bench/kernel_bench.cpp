@@ -1,10 +1,15 @@
 // Kernel throughput: <op>/<dim>d/<stencil>/<impl>/<set>, op ∈ {p2m, m2p, m2p3, remesh, remesh_split,
-// sort}, impl ∈ {simd, reference}, set ∈ {lattice, shuffled}. 2D at 1024², 3D at 128³ (smoke: 64², 16³).
+// sort, ghosts}, impl ∈ {simd, reference}, set ∈ {lattice, shuffled, walls}. 2D at 1024², 3D at 128³
+// cells (smoke: 64², 16³).
 //   lattice:  one particle per node in mesh order, moved by one advection step (< 1 cell) — what
-//             every remeshed step looks like;
+//             every remeshed step looks like; periodic, so rows of 1024 / 128 nodes;
 //   shuffled: the same particles in random order and the tuned kernels untiled for P2M (serial);
-//             `sort` measures the binning that turns it back into tiles.
-// Counters: ns_per_particle (remesh_split: per node, all sweeps). floor/3d/mp4/*: floor_bench.cpp.
+//             `sort` measures the binning that turns it back into tiles;
+//   walls:    the lattice between walls (p2m, m2p, m2p3 with M'4): rows of 1025 / 129 nodes, no
+//             multiple of the batch width, and particles that the step would carry out stopped
+//             at the wall.
+// Counters: ns_per_particle (remesh_split: per node, all sweeps); p2m and m2p with the tuned kernels
+// also scalar_share, the particles they took one at a time (P2MArgs / M2PArgs::one_by_one). floor/3d/mp4/*: floor_bench.cpp.
 #include "bench_support.hpp"
 #include "engine/binning.hpp"
 #include "kernels/particle_mesh.hpp"
@@ -43,14 +48,23 @@ struct Particles {
     std::vector<TileRange> tiles;
 };
 
+enum class Set { lattice, shuffled, walls };
+
 template <int D>
-Particles<D>& particles(bool shuffled) {
-    static std::map<bool, std::unique_ptr<Particles<D>>> cache;
-    auto& slot = cache[shuffled];
+Particles<D>& particles(Set which) {
+    static std::map<Set, std::unique_ptr<Particles<D>>> cache;
+    auto& slot = cache[which];
     if (slot) return *slot;
     slot = std::make_unique<Particles<D>>();
     auto& P = *slot;
     P.grid = bench_grid<D>();
+    if (which == Set::walls) {
+        std::array<int, D> cells;
+        std::array<double, D> lo, hi;
+        std::array<bool, D> periodic;
+        for (int d = 0; d < D; ++d) cells[d] = P.grid.n[d], lo[d] = P.grid.lo[d], hi[d] = P.grid.hi(d), periodic[d] = false;
+        P.grid = Grid<D>::make(cells, lo, hi, periodic);
+    }
     const auto& g = P.grid;
     P.set.resize(g.nodes());
     std::mt19937_64 rng(42);
@@ -62,14 +76,15 @@ Particles<D>& particles(bool shuffled) {
             double s = 0;
             for (int e = 0; e < D; ++e) s += std::sin(6.283185307179586 * (e + 1) * i[e] / g.n[e] + d);
             double x = g.x(d, i[d]) + 0.4 * g.h[d] * s / D;
-            x -= g.length(d) * std::floor((x - g.lo[d]) / g.length(d));
+            if (g.periodic[d]) x -= g.length(d) * std::floor((x - g.lo[d]) / g.length(d));
+            else x = std::clamp(x, g.lo[d], g.hi(d));
             P.set.pos(d)[p] = real(x);
         }
         for (int c = 0; c < 3; ++c) P.set.template get<Value>(c)[p] = real(U(rng));
         ++p;
     });
     P.tiles = lattice_tiles(g);
-    if (shuffled) {
+    if (which == Set::shuffled) {
         std::vector<std::uint32_t> perm(P.set.size());
         for (std::uint32_t k = 0; k < perm.size(); ++k) perm[k] = k;
         std::shuffle(perm.begin(), perm.end(), rng);
@@ -93,10 +108,12 @@ P2MArgs<D> p2m_args(Particles<D>& P, MeshField<D>& out, int ncomp) {
 }
 
 template <int D>
-void bm_p2m(benchmark::State& st, std::string stencil, bool reference, bool shuffled) {
-    auto& P = particles<D>(shuffled);
+void bm_p2m(benchmark::State& st, std::string stencil, bool reference, Set set) {
+    auto& P = particles<D>(set);
     MeshField<D> out(P.grid, 1, 6);
-    const auto a = p2m_args(P, out, 1);
+    auto a = p2m_args(P, out, 1);
+    std::size_t one_by_one = 0;
+    a.one_by_one = &one_by_one;
     bench::ItemTimer t;
     for (auto _ : st) {
         t.start();
@@ -106,11 +123,12 @@ void bm_p2m(benchmark::State& st, std::string stencil, bool reference, bool shuf
         t.stop();
     }
     st.counters["ns_per_particle"] = t.ns_per(double(P.set.size()), st);
+    if (!reference) st.counters["scalar_share"] = double(one_by_one) / double(P.set.size());
 }
 
 template <int D>
-void bm_m2p(benchmark::State& st, std::string stencil, bool reference, bool shuffled, int ncomp) {
-    auto& P = particles<D>(shuffled);
+void bm_m2p(benchmark::State& st, std::string stencil, bool reference, Set set, int ncomp) {
+    auto& P = particles<D>(set);
     MeshField<D> in(P.grid, ncomp, 6);
     for (int c = 0; c < ncomp; ++c) {
         for (std::size_t k = 0; k < in.storage_size(); ++k) in.storage(c)[k] = real(std::sin(0.001 * k + c));
@@ -124,6 +142,8 @@ void bm_m2p(benchmark::State& st, std::string stencil, bool reference, bool shuf
     a.ncomp = ncomp;
     a.in = in.view();
     for (int c = 0; c < ncomp; ++c) a.out[c] = out[c].data();
+    std::size_t one_by_one = 0;
+    a.one_by_one = &one_by_one;
     bench::ItemTimer t;
     for (auto _ : st) {
         t.start();
@@ -133,12 +153,13 @@ void bm_m2p(benchmark::State& st, std::string stencil, bool reference, bool shuf
         t.stop();
     }
     st.counters["ns_per_particle"] = t.ns_per(double(P.set.size()), st);
+    if (!reference) st.counters["scalar_share"] = double(one_by_one) / double(P.set.size());
 }
 
 /// Tensor remesh of the 3-component lattice: P2M of the three fields, ghost folding, new particles.
 template <int D>
 void bm_remesh(benchmark::State& st, std::string stencil, bool reference, bool shuffled) {
-    auto& P = particles<D>(shuffled);
+    auto& P = particles<D>(shuffled ? Set::shuffled : Set::lattice);
     ParticleSet<D, Value> work_set = P.set;
     MeshField<D> work(P.grid, 3, 6);
     std::vector<GhostRules<D>> rules(3, ghost_rules(P.grid));
@@ -233,7 +254,7 @@ void bm_ghosts(benchmark::State& st, bool sum, bool walls) {
 /// Binning (counting sort by cell) + applying the permutation to the 3 + D columns.
 template <int D>
 void bm_sort(benchmark::State& st, bool shuffled) {
-    auto& P = particles<D>(shuffled);
+    auto& P = particles<D>(shuffled ? Set::shuffled : Set::lattice);
     ParticleSet<D, Value> s = P.set;
     Binning<D> b;
     b.sort(P.grid, s); // warm-up: buffers and scratch allocated once, as in a run
@@ -256,11 +277,12 @@ void register_dim() {
     for (std::string s : {"cic", "mp4", "lambda42", "lambda64"})
         for (bool ref : {false, true}) {
             const std::string impl = ref ? "/reference" : "/simd";
-            for (bool shuf : {false, true}) {
-                const std::string set = shuf ? "/shuffled" : "/lattice";
-                add("p2m/" + dd + s + impl + set, [=](benchmark::State& st) { bm_p2m<D>(st, s, ref, shuf); });
-                add("m2p/" + dd + s + impl + set, [=](benchmark::State& st) { bm_m2p<D>(st, s, ref, shuf, 1); });
-                add("m2p3/" + dd + s + impl + set, [=](benchmark::State& st) { bm_m2p<D>(st, s, ref, shuf, 3); });
+            for (Set set : {Set::lattice, Set::shuffled, Set::walls}) {
+                if (set == Set::walls && s != "mp4") continue;
+                const std::string name = set == Set::lattice ? "/lattice" : set == Set::shuffled ? "/shuffled" : "/walls";
+                add("p2m/" + dd + s + impl + name, [=](benchmark::State& st) { bm_p2m<D>(st, s, ref, set); });
+                add("m2p/" + dd + s + impl + name, [=](benchmark::State& st) { bm_m2p<D>(st, s, ref, set, 1); });
+                add("m2p3/" + dd + s + impl + name, [=](benchmark::State& st) { bm_m2p<D>(st, s, ref, set, 3); });
             }
             add("remesh/" + dd + s + impl + "/lattice", [=](benchmark::State& st) { bm_remesh<D>(st, s, ref, false); });
             add("remesh_split/" + dd + s + impl + "/lattice", [=](benchmark::State& st) { bm_remesh_split<D>(st, s, ref); });

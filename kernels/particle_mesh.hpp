@@ -36,6 +36,7 @@ struct P2MArgs {
     std::array<const real*, max_fields> values{}; ///< values[c][p]
     MeshView<D> out;                           ///< ncomp components, ghosts ≥ reach + 1; accumulated into
     std::span<const TileRange> tiles;          ///< particle tiles (Binning or lattice_tiles); empty: serial
+    std::size_t* one_by_one = nullptr;         ///< tuned kernels, if set: particles not in a lattice/spread batch
 };
 
 template <int D>
@@ -46,6 +47,7 @@ struct M2PArgs {
     int ncomp = 1;
     MeshView<D> in;                            ///< ncomp components with filled ghosts
     std::array<real*, max_fields> out{};       ///< out[c][p] (assigned)
+    std::size_t* one_by_one = nullptr;         ///< tuned kernels, if set: particles not in a lattice/spread batch
 };
 
 /// Tuned kernels, on the active ISA (or `isa`).

@@ -526,7 +526,7 @@ void deposit_columns(const P2MContext<2>& c, std::size_t b, std::size_t e, real 
 /// left the slab's allowed band are deferred; the first particle outside the domain is reported.
 template <class A, class S, int D>
 void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int slab, std::uint8_t* deferred,
-                   std::uint32_t& ndeferred, std::size_t& bad) {
+                   std::uint32_t& ndeferred, std::size_t& bad, std::size_t& one_by_one) {
     constexpr int W = width<A>;
     const int T = slab_thickness<D>();
     const real band_lo = slab < 0 ? std::numeric_limits<real>::lowest() : real(slab * T - c.halo_cells);
@@ -551,7 +551,10 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
             if (keep) keep->store_aligned(k);
             if (f <= 0)
                 for (int j = 0; j < W; ++j)
-                    if (!keep || k[j] != 0) one(p + j);
+                    if (!keep || k[j] != 0) {
+                        one(p + j);
+                        ++one_by_one; // here, not in one(): a count in memory per particle costs
+                    }
         };
         using Shape = typename BatchLocation<A, S, D>::Shape;
         typename BatchLocation<A, S, D>::Spread sp;
@@ -577,7 +580,10 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
                 BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
                 batch(l, p, f, keep);
             };
-            deposit_columns<A, S>(c, b, e, band_lo, band_hi, other, one);
+            deposit_columns<A, S>(c, b, e, band_lo, band_hi, other, [&](std::size_t p) {
+                one(p);
+                ++one_by_one;
+            });
             return;
         }
     }
@@ -586,6 +592,7 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
         BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
         batch(l, p, -1, nullptr);
     }
+    one_by_one += e - p;
     for (; p < e; ++p) one(p);
 }
 
@@ -597,22 +604,25 @@ std::size_t p2m_run(const P2MArgs<D>& a, const P2MScratch& scratch) {
     // scatter_row may touch (adding zero) without racing with the other slab.
     static_assert(slab_thickness<D>() - S::support >= 2, "slabs too thin for this stencil");
     const P2MContext<D> c{Geometry<D>(a.grid), a, (slab_thickness<D>() - S::support) / 2};
-    std::size_t bad = no_particle;
+    std::size_t bad = no_particle, one_by_one = 0;
     if (a.tiles.empty()) {
         std::uint32_t none = 0;
-        deposit_range<A, S, D>(c, 0, a.count, -1, scratch.deferred, none, bad);
+        deposit_range<A, S, D>(c, 0, a.count, -1, scratch.deferred, none, bad, one_by_one);
+        if (a.one_by_one) *a.one_by_one = one_by_one;
         return bad;
     }
     const std::ptrdiff_t nt = std::ptrdiff_t(a.tiles.size());
-#pragma omp parallel reduction(min : bad)
+#pragma omp parallel reduction(min : bad) reduction(+ : one_by_one)
     for (int colour = 0; colour < 2; ++colour) {
 #pragma omp for schedule(dynamic, 1)
         for (std::ptrdiff_t t = 0; t < nt; ++t) {
             const TileRange& r = a.tiles[t];
             if ((r.slab & 1) != colour) continue;
-            deposit_range<A, S, D>(c, r.begin, r.end, r.slab, scratch.deferred, scratch.tile_deferred[t], bad);
+            deposit_range<A, S, D>(c, r.begin, r.end, r.slab, scratch.deferred, scratch.tile_deferred[t], bad,
+                                   one_by_one);
         }
     }
+    if (a.one_by_one) *a.one_by_one = one_by_one; // the deferred ones among them, deposited below
     // Particles that strayed out of their slab's band: serially, in tile order.
     for (std::ptrdiff_t t = 0; t < nt; ++t) {
         if (scratch.tile_deferred[t] == 0) continue;
@@ -742,8 +752,8 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
     bool aligned_rows = a.in.comp_stride % W == 0;
     for (int d = 1; d < D; ++d) aligned_rows = aligned_rows && a.in.stride[d] % W == 0;
     const std::ptrdiff_t nblocks = std::ptrdiff_t((a.count + block_size - 1) / block_size);
-    std::size_t bad = no_particle;
-#pragma omp parallel for schedule(static) reduction(min : bad)
+    std::size_t bad = no_particle, one_by_one = 0;
+#pragma omp parallel for schedule(static) reduction(min : bad) reduction(+ : one_by_one)
     for (std::ptrdiff_t blk = 0; blk < nblocks; ++blk) {
         const std::size_t b = std::size_t(blk) * block_size;
         const std::size_t e = a.count < b + block_size ? a.count : b + block_size;
@@ -767,12 +777,15 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
                 });
             } else {
                 for (int k = 0; k < W; ++k) one(p + k);
+                one_by_one += W;
                 continue;
             }
             for (int f = 0; f < a.ncomp; ++f) out[f].store_unaligned(a.out[f] + p);
         }
+        one_by_one += e - p;
         for (; p < e; ++p) one(p);
     }
+    if (a.one_by_one) *a.one_by_one = one_by_one;
     return bad;
 }
 

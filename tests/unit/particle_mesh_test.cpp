@@ -8,6 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <cstdlib>
+
 using namespace pmf;
 using namespace pmf::kernels;
 using test::Layout;
@@ -213,6 +216,98 @@ TEST(ParticleMesh, StrayParticlesOfATileAreStillDeposited) {
     sum_ghosts(ref.view(), 0, ghost_rules(g));
     sum_ghosts(got.view(), 0, ghost_rules(g));
     EXPECT_LE(test::max_abs_diff(ref, got), 1e-12 * test::max_abs(ref));
+}
+
+namespace {
+
+/// Particles that the tuned P2M and M2P took one at a time (P2MArgs / M2PArgs::one_by_one).
+template <int D>
+std::array<std::size_t, 2> one_by_one(std::string_view stencil, const test::ParticleCase<D>& c, Isa isa) {
+    MeshField<D> mesh(c.grid, 1, mesh_ghost_layers(stencil));
+    std::array<std::size_t, 2> n{~std::size_t(0), ~std::size_t(0)};
+    auto pa = c.p2m_args(mesh.view(), 1);
+    pa.one_by_one = &n[0];
+    kernels::p2m(stencil, pa, isa);
+    sum_ghosts(mesh.view(), 0, ghost_rules(c.grid));
+    fill_ghosts(mesh.view(), 0, ghost_rules(c.grid));
+    std::vector<std::vector<real>> out;
+    auto ma = c.m2p_args(mesh.view(), 1, out);
+    ma.one_by_one = &n[1];
+    kernels::m2p(stencil, ma, isa);
+    return n;
+}
+
+/// Lanes of a batch of reals on `isa` (16, 32, 64-byte registers).
+std::size_t lanes(Isa isa) {
+    return (isa == Isa::sse2 ? 16 : isa == Isa::avx2 ? 32 : 64) / sizeof(real);
+}
+
+/// Lattice and advected sets on a grid, against how many particles may go one at a time.
+template <int D>
+void check_paths(const Grid<D>& g) {
+    std::size_t rows = 1;
+    for (int d = 1; d < D; ++d) rows *= std::size_t(g.n[d]);
+    const std::size_t row = std::size_t(g.n[0]);
+    for (Layout layout : {Layout::lattice, Layout::advected, Layout::shuffled}) {
+        const auto c = test::make_case<D>(layout, g, 1, 5);
+        for (Isa isa : available_isas())
+            for (auto s : stencil_names) {
+                const std::size_t W = lanes(isa);
+                const auto n = one_by_one<D>(s, c, isa);
+                SCOPED_TRACE(std::string(s) + " " + test::to_string(layout) + " " + std::string(to_string(isa)) +
+                             " D=" + std::to_string(D) + " row of " + std::to_string(row) + ": p2m " +
+                             std::to_string(n[0]) + ", m2p " + std::to_string(n[1]) + " of " +
+                             std::to_string(c.count()));
+                if (std::getenv("PMF_PATHS")) // the figures quoted below
+                    std::printf("D=%d row %zu %-8s %-6s %-8s p2m %zu m2p %zu of %zu\n", D, row,
+                                test::to_string(layout), std::string(to_string(isa)).c_str(),
+                                std::string(s).c_str(), n[0], n[1], c.count());
+                if (layout == Layout::shuffled) {
+                    // The counter counts: a shuffled set is nearly all scalar (measured: ≥ 99.2 %
+                    // on every ISA and stencil; PMF_PATHS=1 prints the counts).
+                    EXPECT_GE(n[0], c.count() * 9 / 10);
+                    EXPECT_GE(n[1], c.count() * 9 / 10);
+                    continue;
+                }
+                const bool odd = s == "m3" || s == "lambda2"; // cells by rounding: see below
+                const bool bench_stencil = s == "cic" || s == "mp4" || s == "lambda42";
+                // Rows that are no multiple of W: a batch across a row's end has its lanes in two
+                // rows and goes to the scalar path, so such a row costs W; plus, per tile (P2M), a
+                // tail of < W after the last whole batch, and the particles that a periodic slow
+                // axis carries across its seam, out of their slab's band (deferred: up to one
+                // plane's worth per seam); plus the set's tail.
+                const std::size_t slab_seam = g.periodic[D - 1] ? rows / std::size_t(g.n[D - 1]) * row : 0;
+                const std::size_t bound_m2p = rows * (row % W ? W : 0) + W;
+                const std::size_t bound_p2m = bound_m2p + c.tiles.size() * W + slab_seam;
+                if (layout == Layout::lattice && !odd) {
+                    EXPECT_LE(n[0], bound_p2m);
+                    EXPECT_LE(n[1], bound_m2p);
+                } else if (layout == Layout::advected && bench_stencil) {
+                    // Spreads of up to 2–3 cells: batches beyond the spreads shape() takes go one at
+                    // a time (measured on the periodic grids: ≤ 2.5 %; 5 % allowed on top of the
+                    // row ends).
+                    EXPECT_LE(n[0], bound_p2m + c.count() / 20);
+                    EXPECT_LE(n[1], bound_m2p + c.count() / 20);
+                }
+                // Not asserted, measured with this test (AVX-512, 3D lattice of 32 × 16 × 24): M3 and Λ2,
+                // whose cells are the nearest nodes, send 14 % to the scalar path (a displacement of
+                // ±0.45 cell puts neighbours two cells apart); Λ6,4 on the 2D advected set 45 %
+                // (its spreads do not fit the registers).
+            }
+    }
+}
+
+} // namespace
+
+TEST(ParticleMesh, LatticeBatchesStayOnTheVectorPaths) {
+    // P2MArgs / M2PArgs::one_by_one: a change that sent lattice, seam or spread batches, or the
+    // batches after a row's end, to the scalar path would still give the right fields (the other
+    // tests) but would show here. Rows of 64 and 32 nodes (periodic: whole batches), and of 65
+    // and 33 (walls: a batch per row across its end).
+    check_paths(Grid<2>::make({64, 40}, {0, 0}, {1, 0.625}, {true, true}));
+    check_paths(Grid<3>::make({32, 16, 24}, {0, 0, 0}, {1, 0.5, 0.75}, {true, true, true}));
+    check_paths(Grid<2>::make({64, 40}, {0, 0}, {1, 0.625}, {false, false}));
+    check_paths(Grid<3>::make({32, 16, 24}, {0, 0, 0}, {1, 0.5, 0.75}, {false, false, false}));
 }
 
 TEST(ParticleMesh, BadInputIsNamed) {
