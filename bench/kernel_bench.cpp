@@ -8,8 +8,9 @@
 //   walls:    the lattice between walls (p2m, m2p, m2p3 with M'4): rows of 1025 / 129 nodes, no
 //             multiple of the batch width, and particles that the step would carry out stopped
 //             at the wall.
-// Counters: ns_per_particle (remesh_split: per node, all sweeps); p2m and m2p with the tuned kernels
-// also scalar_share, the particles they took one at a time (P2MArgs / M2PArgs::one_by_one). floor/3d/mp4/*: floor_bench.cpp.
+// Counters: ns_per_particle (remesh_split: per node, all sweeps; ghosts: ns_per_node, per ghost
+// node); p2m and m2p with the tuned kernels also scalar_share, the particles they took one at a
+// time (P2MArgs / M2PArgs::one_by_one). floor/3d/mp4/*: floor_bench.cpp.
 #include "bench_support.hpp"
 #include "engine/binning.hpp"
 #include "kernels/particle_mesh.hpp"
@@ -58,11 +59,11 @@ Particles<D>& particles(Set which) {
     slot = std::make_unique<Particles<D>>();
     auto& P = *slot;
     P.grid = bench_grid<D>();
-    if (which == Set::walls) {
+    if (which == Set::walls) { // the same cells, each axis between walls
         std::array<int, D> cells;
         std::array<double, D> lo, hi;
-        std::array<bool, D> periodic;
-        for (int d = 0; d < D; ++d) cells[d] = P.grid.n[d], lo[d] = P.grid.lo[d], hi[d] = P.grid.hi(d), periodic[d] = false;
+        std::array<bool, D> periodic{};
+        for (int d = 0; d < D; ++d) cells[d] = P.grid.cells(d), lo[d] = P.grid.lo[d], hi[d] = P.grid.hi(d);
         P.grid = Grid<D>::make(cells, lo, hi, periodic);
     }
     const auto& g = P.grid;
@@ -279,7 +280,8 @@ void register_dim() {
             const std::string impl = ref ? "/reference" : "/simd";
             for (Set set : {Set::lattice, Set::shuffled, Set::walls}) {
                 if (set == Set::walls && s != "mp4") continue;
-                const std::string name = set == Set::lattice ? "/lattice" : set == Set::shuffled ? "/shuffled" : "/walls";
+                const std::string name =
+                    set == Set::lattice ? "/lattice" : set == Set::shuffled ? "/shuffled" : "/walls";
                 add("p2m/" + dd + s + impl + name, [=](benchmark::State& st) { bm_p2m<D>(st, s, ref, set); });
                 add("m2p/" + dd + s + impl + name, [=](benchmark::State& st) { bm_m2p<D>(st, s, ref, set, 1); });
                 add("m2p3/" + dd + s + impl + name, [=](benchmark::State& st) { bm_m2p<D>(st, s, ref, set, 3); });

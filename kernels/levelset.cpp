@@ -2,6 +2,7 @@
 
 #include "engine/error.hpp"
 #include "kernels/operators.hpp"
+#include "kernels/particle_mesh.hpp"
 #include "kernels/stencil_dispatch.hpp"
 
 #include <algorithm>
@@ -220,18 +221,13 @@ double sample_extended(const Grid<D>& g, const MeshView<D>& v, int c, std::array
     return v0;
 }
 
-template <int D>
-int needed_ghosts(std::string_view stencil) {
-    return dispatch_stencil(stencil, []<class S>() { return reach<S> + 1; }, "levelset");
-}
-
 } // namespace
 
 template <int D>
 double interpolate(std::string_view stencil, const Grid<D>& g, const MeshView<D>& phi, int c,
                    const std::type_identity_t<std::array<double, D>>& x, std::array<double, D>* gradient) {
-    require(phi.ghost >= needed_ghosts<D>(stencil), "interpolate", "stencil '", stencil, "' needs ",
-            needed_ghosts<D>(stencil), " ghost layers, φ has ", phi.ghost);
+    const int need = mesh_ghost_layers(stencil, "interpolate");
+    require(phi.ghost >= need, "interpolate", "stencil '", stencil, "' needs ", need, " ghost layers, φ has ", phi.ghost);
     return dispatch_stencil(stencil, [&]<class S>() { return sample<S, D>(g, phi, c, evaluation_point<D>(g, x), gradient); },
                             "interpolate");
 }
@@ -239,7 +235,7 @@ double interpolate(std::string_view stencil, const Grid<D>& g, const MeshView<D>
 template <int D>
 void extend_along_normals(std::string_view stencil, const Grid<D>& g, const MeshView<D>& phi, int c, const MeshView<D>& f,
                           int cf, double band, const MeshView<D>& out, int co) {
-    const int need = needed_ghosts<D>(stencil);
+    const int need = mesh_ghost_layers(stencil, "extend_along_normals");
     require(phi.ghost >= need && f.ghost >= need, "extend_along_normals", "stencil '", stencil, "' needs ", need,
             " ghost layers, φ has ", phi.ghost, ", f has ", f.ghost);
     require(out.data != f.data || co != cf, "extend_along_normals", "out must not alias f");
@@ -544,8 +540,9 @@ template <int D>
 RedistanceReport redistance(const Grid<D>& g, const MeshView<D>& phi, int c, const std::type_identity_t<GhostRules<D>>& rules,
                             const RedistanceOptions& opt) {
     require(opt.band > 1, "redistance", "band ", opt.band, " cells (at least 1)");
-    require(phi.ghost >= needed_ghosts<D>(opt.stencil), "redistance", "stencil '", opt.stencil, "' needs ",
-            needed_ghosts<D>(opt.stencil), " ghost layers, φ has ", phi.ghost);
+    const int need = mesh_ghost_layers(opt.stencil, "redistance");
+    require(phi.ghost >= need, "redistance", "stencil '", opt.stencil, "' needs ", need, " ghost layers, φ has ",
+            phi.ghost);
     fill_ghosts(phi, c, rules);
     double h = g.h[0];
     for (int d = 1; d < D; ++d) h = std::min(h, g.h[d]);

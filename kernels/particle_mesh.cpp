@@ -7,11 +7,15 @@
 
 namespace pmf::kernels {
 
+int mesh_ghost_layers(std::string_view stencil, std::string_view where) {
+    return dispatch_stencil(stencil, []<class S>() { return reach<S> + 1; }, where);
+}
+
 namespace {
 
 template <int D, class V>
 void check_mesh(std::string_view stencil, const Grid<D>& g, const V& v, int ncomp, std::string_view where) {
-    const int need = dispatch_stencil(stencil, []<class S>() { return reach<S> + 1; }, where);
+    const int need = mesh_ghost_layers(stencil, where);
     require(v.data != nullptr, where, "mesh view is empty");
     require(ncomp >= 1 && ncomp <= max_fields, where, "ncomp = ", ncomp, " (allowed 1..", max_fields, ")");
     require(v.ncomp >= ncomp, where, "mesh has ", v.ncomp, " components, ", ncomp, " requested");
@@ -21,10 +25,6 @@ void check_mesh(std::string_view stencil, const Grid<D>& g, const V& v, int ncom
 }
 
 } // namespace
-
-int mesh_ghost_layers(std::string_view stencil) {
-    return dispatch_stencil(stencil, []<class S>() { return reach<S> + 1; }, "mesh_ghost_layers");
-}
 
 template <int D>
 void check_args(std::string_view stencil, const P2MArgs<D>& a, std::string_view where) {

@@ -36,7 +36,7 @@ struct P2MArgs {
     std::array<const real*, max_fields> values{}; ///< values[c][p]
     MeshView<D> out;                           ///< ncomp components, ghosts ≥ reach + 1; accumulated into
     std::span<const TileRange> tiles;          ///< particle tiles (Binning or lattice_tiles); empty: serial
-    std::size_t* one_by_one = nullptr;         ///< tuned kernels, if set: particles not in a lattice/spread batch
+    std::size_t* one_by_one = nullptr;         ///< tuned kernels, if set: particles taken one at a time
 };
 
 template <int D>
@@ -47,10 +47,12 @@ struct M2PArgs {
     int ncomp = 1;
     MeshView<D> in;                            ///< ncomp components with filled ghosts
     std::array<real*, max_fields> out{};       ///< out[c][p] (assigned)
-    std::size_t* one_by_one = nullptr;         ///< tuned kernels, if set: particles not in a lattice/spread batch
+    std::size_t* one_by_one = nullptr;         ///< tuned kernels, if set: particles taken one at a time
 };
 
-/// Tuned kernels, on the active ISA (or `isa`).
+/// Tuned kernels, on the active ISA (or `isa`). With `one_by_one` set, they store there how many
+/// particles of the call went through the scalar path (neither lattice nor spread batch, row tails,
+/// particles deferred out of their slab's band) instead of a vector batch.
 template <int D>
 void p2m(std::string_view stencil, const P2MArgs<D>& args);
 template <int D>
@@ -63,7 +65,8 @@ void m2p(std::string_view stencil, const M2PArgs<D>& args, Isa isa);
 /// Ghost layers that P2M with this stencil may write into and that M2P reads (reach + 1: a particle
 /// at x = hi, or a lattice lane unwrapped across a periodic seam): what a P2M target or an M2P
 /// source needs (both check it), and all that sum_ghosts has to fold after a P2M on a zeroed mesh.
-int mesh_ghost_layers(std::string_view stencil);
+/// An unknown stencil is a pmf::Error naming `where`.
+int mesh_ghost_layers(std::string_view stencil, std::string_view where = "mesh_ghost_layers");
 
 /// Per-ISA kernels behind p2m()/m2p(), defined in particle_mesh_impl.hpp. They take a validated
 /// stencil index and caller-owned scratch, and return the first particle outside the domain (or

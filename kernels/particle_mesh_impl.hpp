@@ -553,7 +553,7 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
                 for (int j = 0; j < W; ++j)
                     if (!keep || k[j] != 0) {
                         one(p + j);
-                        ++one_by_one; // here, not in one(): a count in memory per particle costs
+                        ++one_by_one;
                     }
         };
         using Shape = typename BatchLocation<A, S, D>::Shape;
@@ -596,21 +596,11 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
     for (; p < e; ++p) one(p);
 }
 
+/// The tiles in two colours (OpenMP), then the particles that strayed out of their slab's band,
+/// serially in tile order.
 template <class A, class S, int D>
-std::size_t p2m_run(const P2MArgs<D>& a, const P2MScratch& scratch) {
-    // Band: a tile's particles may sit up to `halo` cells outside their slab. Two slabs of one
-    // colour are one slab apart; with halo = (T − s)/2 their footprints (cells − shift … cells +
-    // s − 1 − shift) leave at least one free layer between them, which the full-width row tails of
-    // scatter_row may touch (adding zero) without racing with the other slab.
-    static_assert(slab_thickness<D>() - S::support >= 2, "slabs too thin for this stencil");
-    const P2MContext<D> c{Geometry<D>(a.grid), a, (slab_thickness<D>() - S::support) / 2};
-    std::size_t bad = no_particle, one_by_one = 0;
-    if (a.tiles.empty()) {
-        std::uint32_t none = 0;
-        deposit_range<A, S, D>(c, 0, a.count, -1, scratch.deferred, none, bad, one_by_one);
-        if (a.one_by_one) *a.one_by_one = one_by_one;
-        return bad;
-    }
+void p2m_tiles(const P2MContext<D>& c, const P2MScratch& scratch, std::size_t& bad, std::size_t& one_by_one) {
+    const auto& a = c.a;
     const std::ptrdiff_t nt = std::ptrdiff_t(a.tiles.size());
 #pragma omp parallel reduction(min : bad) reduction(+ : one_by_one)
     for (int colour = 0; colour < 2; ++colour) {
@@ -622,8 +612,6 @@ std::size_t p2m_run(const P2MArgs<D>& a, const P2MScratch& scratch) {
                                    one_by_one);
         }
     }
-    if (a.one_by_one) *a.one_by_one = one_by_one; // the deferred ones among them, deposited below
-    // Particles that strayed out of their slab's band: serially, in tile order.
     for (std::ptrdiff_t t = 0; t < nt; ++t) {
         if (scratch.tile_deferred[t] == 0) continue;
         for (std::uint32_t p = a.tiles[t].begin; p < a.tiles[t].end; ++p)
@@ -632,6 +620,25 @@ std::size_t p2m_run(const P2MArgs<D>& a, const P2MScratch& scratch) {
                 scratch.deferred[p] = 0; // leave the scratch zeroed for the next call
             }
     }
+}
+
+template <class A, class S, int D>
+std::size_t p2m_run(const P2MArgs<D>& a, const P2MScratch& scratch) {
+    // Band: a tile's particles may sit up to `halo` cells outside their slab. Two slabs of one
+    // colour are one slab apart; with halo = (T − s)/2 their footprints (cells − shift … cells +
+    // s − 1 − shift) leave at least one free layer between them, which the full-width row tails of
+    // scatter_row may touch (adding zero) without racing with the other slab.
+    static_assert(slab_thickness<D>() - S::support >= 2, "slabs too thin for this stencil");
+    const P2MContext<D> c{Geometry<D>(a.grid), a, (slab_thickness<D>() - S::support) / 2};
+    // one_by_one counts the deferred particles where they were deferred (deposit_range's scalar path).
+    std::size_t bad = no_particle, one_by_one = 0;
+    if (a.tiles.empty()) {
+        std::uint32_t none = 0;
+        deposit_range<A, S, D>(c, 0, a.count, -1, scratch.deferred, none, bad, one_by_one);
+    } else {
+        p2m_tiles<A, S, D>(c, scratch, bad, one_by_one);
+    }
+    if (a.one_by_one) *a.one_by_one = one_by_one;
     return bad;
 }
 

@@ -262,6 +262,9 @@ void check_paths(const Grid<D>& g) {
                     std::printf("D=%d row %zu %-8s %-6s %-8s p2m %zu m2p %zu of %zu\n", D, row,
                                 test::to_string(layout), std::string(to_string(isa)).c_str(),
                                 std::string(s).c_str(), n[0], n[1], c.count());
+                // Written, and at most every particle (n starts at ~0).
+                EXPECT_LE(n[0], c.count());
+                EXPECT_LE(n[1], c.count());
                 if (layout == Layout::shuffled) {
                     // The counter counts: a shuffled set is nearly all scalar (measured: ≥ 99.2 %
                     // on every ISA and stencil; PMF_PATHS=1 prints the counts).
@@ -269,7 +272,8 @@ void check_paths(const Grid<D>& g) {
                     EXPECT_GE(n[1], c.count() * 9 / 10);
                     continue;
                 }
-                const bool odd = s == "m3" || s == "lambda2"; // cells by rounding: see below
+                // Odd supports (M3, Λ2) take the nearest node as their cell: see below.
+                const bool odd = dispatch_stencil(s, []<class S>() { return S::support % 2 == 1; });
                 const bool bench_stencil = s == "cic" || s == "mp4" || s == "lambda42";
                 // Rows that are no multiple of W: a batch across a row's end has its lanes in two
                 // rows and goes to the scalar path, so such a row costs W; plus, per tile (P2M), a
