@@ -137,6 +137,7 @@ void register_floor() {
     const std::pair<const char*, F> variants[] = {
         {"locate", [](const floor::Args& a) { floor::locate(a); }},
         {"p2m_rows", [](const floor::Args& a) { floor::p2m_rows(a, true); }},
+        {"p2m_rows_nostore", [](const floor::Args& a) { floor::p2m_rows_nostore(a); }},
         {"p2m_rows_l1", [](const floor::Args& a) { floor::p2m_rows(a, false); }},
         {"m2p3_rows", [](const floor::Args& a) { floor::m2p3_rows(a, true, true); }},
         {"m2p3_rows_l1", [](const floor::Args& a) { floor::m2p3_rows(a, false, true); }},

@@ -41,6 +41,32 @@ void locate(const Args& a) {
     *a.sink += xsimd::hadd(acc);
 }
 
+void p2m_rows_nostore(const Args& a) {
+    B acc[8];
+    for (auto& v : acc) v = B(real(0));
+    for (std::size_t p = 0; p < a.count; p += W) {
+        const Located l(a, p);
+        const B q = B::load_aligned(a.q + p);
+        for (int k = 0; k < 4; ++k) {
+            const B wz = l.w[2][k] * q;
+            kernels::simd::static_for<4>([&](auto jc) PMF_LAMBDA_INLINE {
+                constexpr int j = decltype(jc)::value;
+                const B f = l.w[1][j] * wz;
+                B o[2];
+                kernels::simd::row_segments_of<4, A>([&]<int x>(std::integral_constant<int, x>, auto... v) PMF_LAMBDA_INLINE {
+                    if constexpr (sizeof...(v) == 0) return B(l.w[0][x] * f);
+                    else return xsimd::fma(l.w[0][x], f, (v + ...));
+                }, o);
+                acc[2 * j] += o[0];
+                acc[2 * j + 1] += o[1];
+            });
+        }
+    }
+    B t = acc[0];
+    for (int i = 1; i < 8; ++i) t += acc[i];
+    *a.sink += xsimd::hadd(t);
+}
+
 void p2m_rows(const Args& a, bool mesh_order) {
     for (std::size_t p = 0; p < a.count; p += W) {
         const Located l(a, p);

@@ -28,6 +28,9 @@ void locate(const Args& a);
 /// The engine's P2M row formulation: 16 rows of lane slides (scatter_row_scaled) per batch, into
 /// the mesh in memory order (rows = true) or into one 4-row footprint that stays in L1.
 void p2m_rows(const Args& a, bool mesh_order);
+/// p2m_rows' arithmetic alone: each row's two segments (row_segments_of) are added into eight
+/// registers instead of the mesh, so no load or store of the mesh remains.
+void p2m_rows_nostore(const Args& a);
 /// The engine's M2P3 formulation: per row and component, the aligned vectors and their windows
 /// (valignq), 4 FMAs; from the mesh in memory order or from one footprint in L1. With windows =
 /// false, one aligned load per row and component stands in for the four windows: the loads and

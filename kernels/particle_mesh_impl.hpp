@@ -300,6 +300,24 @@ PMF_INLINE std::ptrdiff_t spread_rows_past(const Sp& sp, const V& v) {
     else return 0;
 }
 
+/// In 3D, prefetches the particle streams of the batch 4 cache lines past p: the positions and the
+/// n fields (P2M's values, read; M2P's outputs, for writing). A 3D batch also touches 12 (M2P,
+/// three components) or 4 (P2M) lines that prefetch_next_row requests and the rows' own streams,
+/// more than the hardware prefetcher follows. bench/ab_compare.sh, minima of 6, both orders:
+/// m2p3/3d/mp4 lattice −5 to −9 %, walls −9.5 to −12 %; p2m/3d/mp4 −1.6 to −2.8 %, p2m/3d/cic
+/// −5 to −10 %, remesh/3d/mp4 −4 %; m2p/3d/mp4 unchanged. In 2D, m2p3/2d/mp4 was 6–7 % slower
+/// with it, so 2D has none.
+template <int D, class Field>
+PMF_INLINE void prefetch_streams(const std::array<const real*, D>& pos, const std::array<Field*, max_fields>& fields,
+                                 int n, std::size_t p) {
+    if constexpr (D == 3) {
+        constexpr std::size_t ahead = 4 * alignment / sizeof(real);
+        constexpr int rw = std::is_const_v<Field> ? 0 : 1;
+        for (int d = 0; d < D; ++d) __builtin_prefetch(pos[d] + p + ahead, 0, 3);
+        for (int f = 0; f < n; ++f) __builtin_prefetch(fields[f] + p + ahead, rw, 3);
+    }
+}
+
 // ---------------------------------------------------------------------------------------------- P2M
 
 template <int D>
@@ -589,6 +607,7 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
     }
     std::size_t p = b;
     for (; p + W <= e; p += W) {
+        prefetch_streams<D>(c.a.pos, c.a.values, c.a.ncomp, p);
         BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
         batch(l, p, -1, nullptr);
     }
@@ -771,6 +790,7 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
         };
         std::size_t p = b;
         for (; p + W <= e; p += W) {
+            prefetch_streams<D>(a.pos, a.out, a.ncomp, p);
             BatchLocation<A, S, D> l(geo, a.pos, p);
             using Shape = typename BatchLocation<A, S, D>::Shape;
             typename BatchLocation<A, S, D>::Spread sp;
