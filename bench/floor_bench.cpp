@@ -145,6 +145,23 @@ void register_floor() {
     };
     for (const auto& [name, f] : variants)
         add(std::string("floor/3d/mp4/") + name, [f = f](benchmark::State& st) { bm_floor(st, floor_set(-1), f); });
+    // floor/cpu/*: operations per ns that the vector pipes sustain (floor::pipes); add_chain: the
+    // clock in GHz (one dependent add a cycle).
+    const std::pair<const char*, int> pipes[] = {{"add_chain", 0}, {"fma", 1}, {"valignq", 2}, {"fma_valignq", 3}};
+    for (const auto& [name, ops] : pipes)
+        add(std::string("floor/cpu/") + name, [ops = ops](benchmark::State& st) {
+            const long n = smoke() ? 1000 : 10'000'000;
+            const int per_round = ops == 0 ? 1 : 12 * ((ops & 1) + (ops >> 1));
+            ItemTimer t;
+            real sink = 0;
+            for (auto _ : st) {
+                t.start();
+                sink += floor::pipes(ops, n);
+                t.stop();
+            }
+            benchmark::DoNotOptimize(sink);
+            st.counters["ops_per_ns"] = 1.0 / t.ns_per(double(n) * per_round, st).value;
+        });
 }
 
 } // namespace pmf::bench

@@ -126,4 +126,28 @@ void m2p3_rows(const Args& a, bool mesh_order, bool windows) {
     else m2p3<false>(a, mesh_order);
 }
 
+real pipes(int ops, long iterations) {
+    if (ops == 0) {
+        long x = 0;
+        for (long n = 0; n < iterations; ++n) asm volatile("add $1, %0" : "+r"(x));
+        return real(x);
+    }
+    constexpr int chains = 12;
+    __m512d f[chains];
+    __m512i v[chains];
+    const __m512d m = _mm512_set1_pd(1.0000001), c = _mm512_set1_pd(1e-9);
+    const __m512i z = _mm512_set1_epi64(3);
+    for (int i = 0; i < chains; ++i) f[i] = _mm512_set1_pd(i), v[i] = _mm512_set1_epi64(i);
+    for (long n = 0; n < iterations; ++n) {
+#pragma GCC unroll 12
+        for (int i = 0; i < chains; ++i) {
+            if (ops & 1) f[i] = _mm512_fmadd_pd(f[i], m, c);
+            if (ops & 2) v[i] = _mm512_alignr_epi64(v[i], z, 7);
+        }
+    }
+    real sum = 0;
+    for (int i = 0; i < chains; ++i) sum += _mm512_reduce_add_pd(f[i]) + real(_mm512_reduce_add_epi64(v[i]));
+    return sum;
+}
+
 } // namespace pmf::bench::floor

@@ -37,4 +37,11 @@ void p2m_rows_nostore(const Args& a);
 /// FMAs alone (not an interpolation).
 void m2p3_rows(const Args& a, bool mesh_order, bool windows);
 
+/// What the vector pipes sustain: `iterations` rounds of 12 independent zmm chains of FMAs (ops =
+/// 1), of valignq (ops = 2), or of both interleaved (ops = 3), 12 or 24 operations a round; the
+/// two instructions the M'4 lattice rows are made of (P2M's shifts and FMAs, M2P's windows and
+/// FMAs); ops = 0: one chain of dependent integer adds (one a cycle), whose rate is the clock.
+/// Returns a value to sink.
+real pipes(int ops, long iterations);
+
 } // namespace pmf::bench::floor
