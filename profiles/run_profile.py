@@ -70,7 +70,7 @@ def main():
 
     lines = [f"# Kernel scaling profile — {host}, {date}", "",
              f"Command: `./pmflow profile` (git {ctx.get('pmf_git_revision', '?')}, ISA {ctx.get('pmf_isa', '?')}, "
-             f"{ctx.get('pmf_precision', '?')}, {ctx.get('num_cpus', '?')} CPUs at {ctx.get('mhz_per_cpu', '?')} MHz). "
+             f"{ctx.get('pmf_precision', '?')}, {ctx.get('num_cpus', '?')} CPUs, {ctx.get('mhz_per_cpu', '?')} MHz as the OS reports it). "
              f"Medians of {args.repetitions} repetitions; lattice particle sets (2D 1024², 3D 128³). "
              "Kernels in ns per particle; `step/…` rows are whole VIC steps in ns per particle per step.", "",
              "| benchmark | " + " | ".join(f"ns/particle {t}T" for t in args.threads) +
