@@ -3,7 +3,8 @@
 // kernels (kernels::p2m with the lattice tiles, kernels::m2p) on the same set, where none of the
 // bench set's spread batches occur; engine_*_spread_{x,y,z}, on a set where every batch is one
 // spread along that axis (lanes 4–7 half a cell back: two groups one cell apart), time what a
-// spread batch costs. The engine_* variants run on any CPU.
+// spread batch costs. The engine_* variants run on any CPU. floor/cpu/*: the clock and the vector
+// pipes' throughput (floor::pipes, ops_per_ns), for the arithmetic bound of the loops above.
 // Run them beside the engine's kernels in one run:
 //   ./pmflow bench --filter '^(floor/|p2m/3d/mp4/simd/lattice|m2p3/3d/mp4/simd/lattice)'
 #include "bench_support.hpp"
