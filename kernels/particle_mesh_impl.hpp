@@ -115,11 +115,12 @@ struct BatchLocation {
     }
 
     /// Periodic axes: takes lanes that crossed the seam (a lattice particle at node 0 that moved
-    /// below lo wraps to cell n − 1) back by ±n next to their neighbours, relative to lane W/2.
-    /// They then touch ghost nodes, which M2P reads filled and P2M's caller folds, and the batch
-    /// is a lattice (or lattice groups) again. Weights are unchanged (n is an integer). A lane
-    /// moves only to cell −1 or n (a crossing by less than a cell), so its footprint stays inside
-    /// the ghost layers (≥ reach + 1). True if it moved a lane.
+    /// below lo wraps to cell n − 1, or to cell n for the odd supports, whose cell is the nearest
+    /// node) back by ±n next to their neighbours, relative to lane W/2. They then touch ghost
+    /// nodes, which M2P reads filled and P2M's caller folds, and the batch is a lattice (or
+    /// lattice groups) again. Weights are unchanged (n is an integer). A lane moves only from
+    /// cell n − 1 or n to −1 or 0, or from cell 0 to n (a crossing by less than a cell), so its
+    /// footprint stays inside the ghost layers (≥ reach + 1). True if it moved a lane.
     bool unwrap(const Geometry<D>& g) {
         auto moved = Batch<A>(real(0)) != Batch<A>(real(0));
         for (int d = 0; d < D; ++d) {
@@ -128,8 +129,8 @@ struct BatchLocation {
             const Batch<A> c = Batch<A>::load_aligned(cell[d]), zero(real(0));
             const Batch<A> rel = c - (d == 0 ? simd::iota<A>() : zero) -
                                  Batch<A>(cell[d][W / 2] - (d == 0 ? real(W / 2) : real(0)));
-            // Only to cell −1 or n: the footprint then stays inside ghost ≥ reach + 1.
-            const Batch<A> k = xsimd::select((rel > Batch<A>(n / 2)) && (c == Batch<A>(n - 1)), Batch<A>(-n),
+            // Only to cell −1, 0 or n: the footprint then stays inside ghost ≥ reach + 1.
+            const Batch<A> k = xsimd::select((rel > Batch<A>(n / 2)) && (c >= Batch<A>(n - 1)), Batch<A>(-n),
                                              xsimd::select((rel < Batch<A>(-n / 2)) && (c == zero), Batch<A>(n), zero));
             (c + k).store_aligned(cell[d]);
             moved = moved || (k != zero);

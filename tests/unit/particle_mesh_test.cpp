@@ -272,8 +272,6 @@ void check_paths(const Grid<D>& g) {
                     EXPECT_GE(n[1], c.count() * 9 / 10);
                     continue;
                 }
-                // Odd supports (M3, Λ2) take the nearest node as their cell: see below.
-                const bool odd = dispatch_stencil(s, []<class S>() { return S::support % 2 == 1; });
                 const bool bench_stencil = s == "cic" || s == "mp4" || s == "lambda42";
                 // Rows that are no multiple of W: a batch across a row's end has its lanes in two
                 // rows and goes to the scalar path, so such a row costs W; plus, per tile (P2M), a
@@ -283,7 +281,11 @@ void check_paths(const Grid<D>& g) {
                 const std::size_t slab_seam = g.periodic[D - 1] ? rows / std::size_t(g.n[D - 1]) * row : 0;
                 const std::size_t bound_m2p = rows * (row % W ? W : 0) + W;
                 const std::size_t bound_p2m = bound_m2p + c.tiles.size() * W + slab_seam;
-                if (layout == Layout::lattice && !odd) {
+                if (layout == Layout::lattice) {
+                    // Every stencil. The odd supports (M3, Λ2), whose cell is the nearest node, put
+                    // a particle that crossed a periodic seam from node 0 in cell n: before
+                    // BatchLocation::unwrap took it back from there too, 14 % of this 3D set and
+                    // 5.6 % of the 2D one went to their scalar path.
                     EXPECT_LE(n[0], bound_p2m);
                     EXPECT_LE(n[1], bound_m2p);
                 } else if (layout == Layout::advected && bench_stencil) {
@@ -293,10 +295,9 @@ void check_paths(const Grid<D>& g) {
                     EXPECT_LE(n[0], bound_p2m + c.count() / 20);
                     EXPECT_LE(n[1], bound_m2p + c.count() / 20);
                 }
-                // Not asserted, measured with this test (AVX-512, 3D lattice of 32 × 16 × 24): M3 and Λ2,
-                // whose cells are the nearest nodes, send 14 % to the scalar path (a displacement of
-                // ±0.45 cell puts neighbours two cells apart); Λ6,4 on the 2D advected set 45 %
-                // (its spreads do not fit the registers).
+                // Not asserted for the other stencils' advected sets, whose spreads may not fit the
+                // registers: Λ6,4 sends 45 % of the 2D set to the scalar path on AVX-512, M3 and Λ2
+                // up to 25 % on SSE2 (no spread along x fits its 2 lanes).
             }
     }
 }
