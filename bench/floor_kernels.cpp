@@ -53,10 +53,7 @@ void p2m_rows_nostore(const Args& a) {
                 constexpr int j = decltype(jc)::value;
                 const B f = l.w[1][j] * wz;
                 B o[2];
-                kernels::simd::row_segments_of<4, A>([&]<int x>(std::integral_constant<int, x>, auto... v) PMF_LAMBDA_INLINE {
-                    if constexpr (sizeof...(v) == 0) return B(l.w[0][x] * f);
-                    else return xsimd::fma(l.w[0][x], f, (v + ...));
-                }, o);
+                kernels::simd::row_segments_of<4, A>(kernels::simd::terms_scaled<4, A>(l.w[0], f), o);
                 acc[2 * j] += o[0];
                 acc[2 * j + 1] += o[1];
             });

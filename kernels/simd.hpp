@@ -333,13 +333,19 @@ PMF_INLINE void scatter_row(real* base, const Batch<A> (&v)[S]) {
     scatter_row_of<S, A, FullTail>(base, terms_of<S, A>(v));
 }
 
-/// scatter_row_of with contributions w_k · f (products fused into the row's adds).
-template <int S, class A, bool FullTail = false>
-PMF_INLINE void scatter_row_scaled(real* base, const Batch<A> (&w)[S], const Batch<A>& f) {
-    scatter_row_of<S, A, FullTail>(base, [&]<int k>(std::integral_constant<int, k>, auto... x) PMF_LAMBDA_INLINE {
+/// The term of row_segments_of for contributions w_k · f (products fused into the row's adds).
+template <int S, class A>
+PMF_INLINE auto terms_scaled(const Batch<A> (&w)[S], const Batch<A>& f) {
+    return [&w, &f]<int k>(std::integral_constant<int, k>, auto... x) PMF_LAMBDA_INLINE {
         if constexpr (sizeof...(x) == 0) return Batch<A>(w[k] * f);
         else return xsimd::fma(w[k], f, (x + ...));
-    });
+    };
+}
+
+/// scatter_row_of with contributions w_k · f.
+template <int S, class A, bool FullTail = false>
+PMF_INLINE void scatter_row_scaled(real* base, const Batch<A> (&w)[S], const Batch<A>& f) {
+    scatter_row_of<S, A, FullTail>(base, terms_scaled<S, A>(w, f));
 }
 
 } // namespace pmf::kernels::simd
