@@ -50,6 +50,22 @@ struct M2PArgs {
     std::size_t* one_by_one = nullptr;         ///< tuned kernels, if set: particles taken one at a time
 };
 
+/// Where the tuned kernels cut their W-lane batches by rows. With particles one per node (count =
+/// nodes, as remeshing leaves them, x fastest) on rows of n_x nodes that are no multiple of W (the
+/// nodes between walls: 129 in 3D), a batch of W consecutive particles spans the end of one row in
+/// every n_x / W; neither lattice nor spread, it goes to the scalar path. Where rows are short (up
+/// to 32 batches) the kernels then run their batches row by row, each row's n_x mod W last
+/// particles one by one (M2P by rows; P2M in tiles of whole rows). Longer rows keep the batches at
+/// multiples of W: one row-spanning batch in 2D's 1025-node rows is 0.8 % of them, and batches
+/// started at a row's start load across cache lines (m2p3/2d/mp4/walls was 20 % slower by rows,
+/// m2p3/3d/mp4/walls 16 % faster: same-run minima of 4). Returns n_x, or 0 for batches at multiples
+/// of W. The cut changes no M2P value; P2M sums in another (fixed) order.
+template <int D>
+constexpr std::size_t lattice_row_length(const Grid<D>& g, std::size_t count, int W) {
+    const std::size_t L = std::size_t(g.n[0]), w = std::size_t(W);
+    return D >= 2 && count == g.nodes() && L % w != 0 && L >= w && L <= 32 * w ? L : 0;
+}
+
 /// Tuned kernels, on the active ISA (or `isa`). With `one_by_one` set, they store there how many
 /// particles of the call went through the scalar path (neither lattice nor spread batch, row tails,
 /// particles deferred out of their slab's band) instead of a vector batch.

@@ -606,14 +606,19 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
             return;
         }
     }
-    std::size_t p = b;
-    for (; p + W <= e; p += W) {
-        prefetch_streams<D>(c.a.pos, c.a.values, c.a.ncomp, p);
-        BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
-        batch(l, p, -1, nullptr);
+    // Batches from b, or row by row where the tile is whole rows of lattice_row_length.
+    const std::size_t L = lattice_row_length(c.a.grid, c.a.count, W);
+    const std::size_t seg = L && b % L == 0 && (e - b) % L == 0 ? L : e - b;
+    for (std::size_t r = b; r < e; r += seg) {
+        std::size_t p = r;
+        for (; p + W <= r + seg; p += W) {
+            prefetch_streams<D>(c.a.pos, c.a.values, c.a.ncomp, p);
+            BatchLocation<A, S, D> l(c.geo, c.a.pos, p);
+            batch(l, p, -1, nullptr);
+        }
+        one_by_one += r + seg - p;
+        for (; p < r + seg; ++p) one(p);
     }
-    one_by_one += e - p;
-    for (; p < e; ++p) one(p);
 }
 
 /// The tiles in two colours (OpenMP), then the particles that strayed out of their slab's band,
@@ -778,12 +783,14 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
     // Whole rows and components on 64-byte boundaries (MeshField's layout): aligned gathers.
     bool aligned_rows = a.in.comp_stride % W == 0;
     for (int d = 1; d < D; ++d) aligned_rows = aligned_rows && a.in.stride[d] % W == 0;
-    const std::ptrdiff_t nblocks = std::ptrdiff_t((a.count + block_size - 1) / block_size);
+    // Blocks of block_size, or the rows of lattice_row_length.
+    const std::size_t row = lattice_row_length(a.grid, a.count, W), seg = row ? row : block_size;
+    const std::ptrdiff_t nseg = std::ptrdiff_t((a.count + seg - 1) / seg);
     std::size_t bad = no_particle, one_by_one = 0;
 #pragma omp parallel for schedule(static) reduction(min : bad) reduction(+ : one_by_one)
-    for (std::ptrdiff_t blk = 0; blk < nblocks; ++blk) {
-        const std::size_t b = std::size_t(blk) * block_size;
-        const std::size_t e = a.count < b + block_size ? a.count : b + block_size;
+    for (std::ptrdiff_t blk = 0; blk < nseg; ++blk) {
+        const std::size_t b = std::size_t(blk) * seg;
+        const std::size_t e = a.count < b + seg ? a.count : b + seg;
         auto one = [&](std::size_t p) {
             const ScalarLocation<A, S, D> l(geo, a.pos, p);
             if (l.in_domain) gather_scalar(a, l, p);

@@ -273,13 +273,17 @@ void check_paths(const Grid<D>& g) {
                     continue;
                 }
                 const bool bench_stencil = s == "cic" || s == "mp4" || s == "lambda42";
-                // Rows that are no multiple of W: a batch across a row's end has its lanes in two
-                // rows and goes to the scalar path, so such a row costs W; plus, per tile (P2M), a
-                // tail of < W after the last whole batch, and the particles that a periodic slow
-                // axis carries across its seam, out of their slab's band (deferred: up to one
-                // plane's worth per seam); plus the set's tail.
+                // Rows that are no multiple of W: cut by rows (kernels::lattice_row_length), each
+                // row's last row mod W particles go one at a time; otherwise a batch across a row's
+                // end has its lanes in two rows and goes to the scalar path, so such a row costs W
+                // (before the cut by rows, the 3D walled lattice sent 2969 of 14025 particles to
+                // the scalar path on AVX-512, now 425; with the cut undone this test fails 64 times).
+                // Plus, per tile (P2M), a tail of < W after the last whole batch, and the particles
+                // that a periodic slow axis carries across its seam, out of their slab's band
+                // (deferred: up to one plane's worth per seam); plus the set's tail.
                 const std::size_t slab_seam = g.periodic[D - 1] ? rows / std::size_t(g.n[D - 1]) * row : 0;
-                const std::size_t bound_m2p = rows * (row % W ? W : 0) + W;
+                const bool by_rows = kernels::lattice_row_length(g, c.count(), int(W)) != 0;
+                const std::size_t bound_m2p = rows * (by_rows ? row % W : row % W ? W : 0) + W;
                 const std::size_t bound_p2m = bound_m2p + c.tiles.size() * W + slab_seam;
                 if (layout == Layout::lattice) {
                     // Every stencil. The odd supports (M3, Λ2), whose cell is the nearest node, put
