@@ -185,16 +185,20 @@ struct BatchLocation {
     }
 };
 
-/// The s + span weights along one axis of a footprint shared by lanes at offsets e ∈ [0, span]:
-/// u_k = w_{k−e} (each lane's own weights at its own offset, zero elsewhere); span = 0 is the
-/// lattice, span = 1 two groups one node apart.
-template <class A, int s>
-PMF_INLINE void spread_weights(const Batch<A> (&w)[s], const Batch<A>& e, int span, Batch<A>* u) {
-    for (int k = 0; k < s + span; ++k) u[k] = Batch<A>(real(0));
-    for (int j = 0; j <= span; ++j) {
+/// The s + N weights along one axis of a footprint shared by lanes at offsets e ∈ [0, span], span
+/// ≤ N: u_k = w_{k−e} (each lane's own weights at its own offset, zero elsewhere); span = 0 is the
+/// lattice, span = 1 two groups one node apart. N is a compile-time bound (the axis' largest
+/// spread), so that the zeros are set in registers: with the run-time span as its bound, GCC made
+/// the zeroing loop a call to memset, which cost every spread batch a vzeroupper, the spill of its
+/// vector registers and the reload of the stencil's constants.
+template <class A, int s, int N>
+PMF_INLINE void spread_weights(const Batch<A> (&w)[s], const Batch<A>& e, Batch<A>* u) {
+    simd::static_for<s + N>([&](auto k) PMF_LAMBDA_INLINE { u[decltype(k)::value] = Batch<A>(real(0)); });
+    simd::static_for<N + 1>([&](auto jc) PMF_LAMBDA_INLINE {
+        constexpr int j = decltype(jc)::value;
         const auto at = e == Batch<A>(real(j));
         for (int k = 0; k < s; ++k) u[k + j] = xsimd::select(at, w[k], u[k + j]);
-    }
+    });
 }
 
 /// Largest spread along x for stencil support s: the row of W + s + span − 1 nodes must keep the
@@ -372,8 +376,8 @@ PMF_INLINE void deposit_spread(const P2MContext<D>& c, const BatchLocation<A, S,
                                int only) {
     constexpr int s = S::support, m = max_spread_yz;
     Batch<A> u[D][s + (SX > m ? SX : m)];
-    spread_weights<A, s>(l.w[0], sp.e[0], SX, u[0]);
-    for (int d = 1; d < D; ++d) spread_weights<A, s>(l.w[d], sp.e[d], sp.span[d], u[d]);
+    spread_weights<A, s, SX>(l.w[0], sp.e[0], u[0]);
+    for (int d = 1; d < D; ++d) spread_weights<A, s, m>(l.w[d], sp.e[d], u[d]);
     Batch<A> ux[s + SX];
     for (int k = 0; k < s + SX; ++k) ux[k] = u[0][k];
     for (int f = only < 0 ? 0 : only; f < (only < 0 ? c.a.ncomp : only + 1); ++f) {
@@ -766,8 +770,8 @@ PMF_INLINE void gather_spread(const M2PArgs<D>& args, const BatchLocation<A, S, 
                               const typename BatchLocation<A, S, D>::Spread& sp, std::type_identity_t<Batch<A>>* out) {
     constexpr int s = S::support, m = max_spread_yz;
     Batch<A> u[D][s + (SX > m ? SX : m)];
-    spread_weights<A, s>(l.w[0], sp.e[0], SX, u[0]);
-    for (int d = 1; d < D; ++d) spread_weights<A, s>(l.w[d], sp.e[d], sp.span[d], u[d]);
+    spread_weights<A, s, SX>(l.w[0], sp.e[0], u[0]);
+    for (int d = 1; d < D; ++d) spread_weights<A, s, m>(l.w[d], sp.e[d], u[d]);
     const auto rows = [&](auto&& g) PMF_LAMBDA_INLINE {
         for_each_spread_row<D, A>(s, sp.span, u[D > 1 ? 1 : 0], u[D > 2 ? 2 : 0], args.in, g);
     };
