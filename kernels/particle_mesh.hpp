@@ -61,7 +61,7 @@ struct M2PArgs {
 /// m2p3/3d/mp4/walls 16 % faster: same-run minima of 4). Returns n_x, or 0 for batches at multiples
 /// of W. The cut changes no M2P value; P2M sums in another (fixed) order.
 template <int D>
-constexpr std::size_t lattice_row_length(const Grid<D>& g, std::size_t count, int W) {
+std::size_t lattice_row_length(const Grid<D>& g, std::size_t count, int W) {
     const std::size_t L = std::size_t(g.n[0]), w = std::size_t(W);
     return D >= 2 && count == g.nodes() && L % w != 0 && L >= w && L <= 32 * w ? L : 0;
 }

@@ -319,6 +319,23 @@ TEST(ParticleMesh, LatticeBatchesStayOnTheVectorPaths) {
     check_paths(Grid<3>::make({32, 16, 24}, {0, 0, 0}, {1, 0.5, 0.75}, {false, false, false}));
 }
 
+TEST(ParticleMesh, LatticeRowsAreCutWhereShort) {
+    // Pins kernels::lattice_row_length itself, which the paths test above also uses for its bound:
+    // rows that are no multiple of W are cut where they hold at most 32 batches (129 nodes
+    // between walls: at W = 8, not at W = 2 or 4, where they are 64 and 32.25 batches); whole
+    // multiples of W, long rows and sets that are no lattice are not.
+    const auto walls3 = Grid<3>::make({128, 16, 8}, {0, 0, 0}, {1, 0.125, 0.0625}, {false, false, false});
+    const auto periodic3 = Grid<3>::make({128, 16, 8}, {0, 0, 0}, {1, 0.125, 0.0625}, {true, true, true});
+    const auto walls2 = Grid<2>::make({1024, 8}, {0, 0}, {1, 1.0 / 128}, {false, false});
+    for (int W : {2, 4, 8}) {
+        EXPECT_EQ(kernels::lattice_row_length(walls3, walls3.nodes(), W), W == 8 ? 129u : 0u) << W;
+        EXPECT_EQ(kernels::lattice_row_length(walls3, walls3.nodes() - 1, W), 0u) << W;
+        EXPECT_EQ(kernels::lattice_row_length(periodic3, periodic3.nodes(), W), 0u) << W;
+        EXPECT_EQ(kernels::lattice_row_length(walls2, walls2.nodes(), W), 0u) << W; // 1025 > 32 W
+    }
+    EXPECT_EQ(kernels::lattice_row_length(Grid<1>::make({64}, {0}, {1}, {false}), 65, 8), 0u);
+}
+
 TEST(ParticleMesh, BadInputIsNamed) {
     auto g = Grid<2>::make({16, 16}, {0, 0}, {1, 1}, {true, false});
     // Two value components so that the "2 requested" check below reads valid arrays.
