@@ -118,7 +118,10 @@ std::vector<hsize_t> mesh_dims(const MeshBlock& b) {
 
 std::string dims_text(const std::vector<hsize_t>& d) {
     std::string s;
-    for (auto v : d) s += (s.empty() ? "" : " ") + std::to_string(v);
+    for (auto v : d) {
+        if (!s.empty()) s += ' ';
+        s += std::to_string(v);
+    }
     return s;
 }
 

@@ -28,8 +28,11 @@ std::string fmt(double v) {
 
 std::string csv_row(const std::vector<double>& v) {
     std::string s;
-    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + fmt(v[i]);
-    return s + "\n";
+    for (std::size_t i = 0; i < v.size(); ++i) {
+        if (i) s += ',';
+        s += fmt(v[i]);
+    }
+    return s + '\n';
 }
 
 struct Clock {

@@ -147,8 +147,8 @@ struct BatchLocation {
     /// the lanes are no lattice but their footprints still overlap: they then share one footprint
     /// of s + span_d nodes per axis (spread_weights), instead of going particle by particle.
     struct Spread {
-        std::ptrdiff_t first_node; ///< node (min_d e − shift) of the shared footprint
-        std::array<int, D> span;
+        std::ptrdiff_t first_node = 0; ///< node (min_d e − shift) of the shared footprint
+        std::array<int, D> span{};
         Batch<A> e[D];
     };
     /// False if some axis spreads over more than max_span[d] cells.

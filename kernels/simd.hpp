@@ -6,9 +6,18 @@
 #include "engine/config.hpp"
 #include "engine/isa.hpp"
 
-#include <xsimd/xsimd.hpp>
-
+// GCC 12 (Debian 12's compiler) warns wherever an AVX-512 intrinsic built on _mm512_undefined_*()
+// (the reductions, roundscale behind xsimd::floor, …) is inlined that the header's own `__Y = __Y`
+// "may be used uninitialized": GCC bug 105593, fixed in GCC 13; 7 thousand false warnings in a
+// build of the kernels. Silenced for the intrinsics headers only, by the state at their lines,
+// before xsimd includes them; warnings located in pmflow's code still show.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
+#pragma GCC diagnostic pop
+
+#include <xsimd/xsimd.hpp>
 #include <type_traits>
 #include <utility>
 

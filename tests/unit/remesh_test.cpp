@@ -235,8 +235,9 @@ TEST(RemeshSplit, SweepConservesMassAndMomentsPeriodic) {
         // the first moment moves by Σ L_{i+½}(q_{i+1} − q_i) under a limited Λ2 (stencil.hpp): exact
         // only where the limiter is uniform, so it is checked for the linear stencils (SCALES'
         // limiter is close to uniform on this Gaussian: within 1e-6)
-        if (std::string_view(name) != "lambda2_tvd")
+        if (std::string_view(name) != "lambda2_tvd") {
             EXPECT_NEAR(n1, m1 + 2.35 * m0, 1e-6 * m1) << name; // the blob is far from the wrap
+        }
     }
 }
 
@@ -287,8 +288,9 @@ TEST(RemeshSplit, CoupledLimitersShareWeightsAndKeepEachComponentTVD) {
                     EXPECT_NEAR(m, m0[c], 1e-13 * std::abs(m0[c])) << c; // every κ conserves each component
                     // the TVD limiter with a uniform offset (its proof's setting): every κ keeps each
                     // component TVD (any L between 0 and a component's own bound does)
-                    if (uniform && std::string_view(name) == "lambda2_tvd")
+                    if (uniform && std::string_view(name) == "lambda2_tvd") {
                         EXPECT_LE(total_variation(qv, c), tv0[c] * (1 + 1e-12)) << c;
+                    }
                 }
             }
     MeshField<1> q(g, 1, 0), disp(g, 1, 0);

@@ -69,7 +69,9 @@ void check_stencil() {
         const double expect = S::interpolating ? (k == S::shift ? 1.0 : 0.0) : w0[k];
         EXPECT_NEAR(w0[k], expect, 1e-15) << "k = " << k;
     }
-    if (!S::interpolating) EXPECT_LT(w0[S::shift], 1.0 - 1e-3);
+    if (!S::interpolating) {
+        EXPECT_LT(w0[S::shift], 1.0 - 1e-3);
+    }
 }
 
 } // namespace

@@ -192,9 +192,10 @@ TEST(MeshField, GhostFillAndSumIn3DMatchTheNodeByNodeDefinition) {
                             for (int d = 0; d < 3; ++d)
                                 on_odd_wall = on_odd_wall || (r[d][0] == Ghost::odd && m[d] == 0) ||
                                               (r[d][1] == Ghost::odd && m[d] == uv.n[d] - 1);
-                            if (m != i)
+                            if (m != i) {
                                 ASSERT_EQ(uv.at(0, i), sign * uv.at(0, m))
                                     << "ghost " << ghost << " at " << i[0] << "," << i[1] << "," << i[2];
+                            }
                             wv.at(0, i) = U(rng);
                             if (!on_odd_wall) fv.at(0, m) += sign * wv.at(0, i);
                         }
