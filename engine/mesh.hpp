@@ -140,7 +140,7 @@ class MeshField {
         // 128 nodes, planes of 128²) maps a column of nodes to a few cache sets: a y or z sweep
         // (the split remesh panels) then misses L1 and L2 on every node, at +13 % of the time of
         // remesh_split/3d (planes of 128·126 vs 128·128 rows, same per-node work).
-        const auto odd_lines = [a](std::ptrdiff_t v) { return (v / a) % 2 == 0 ? v + a : v; };
+        const auto odd_lines = [](std::ptrdiff_t v) { return (v / a) % 2 == 0 ? v + a : v; };
         std::ptrdiff_t s = 1;
         for (int d = 0; d < D; ++d) {
             m_stride[d] = s;

@@ -10,12 +10,17 @@
 // (the reductions, roundscale behind xsimd::floor, …) is inlined that the header's own `__Y = __Y`
 // "may be used uninitialized": GCC bug 105593, fixed in GCC 13; 7 thousand false warnings in a
 // build of the kernels. Silenced for the intrinsics headers only, by the state at their lines,
-// before xsimd includes them; warnings located in pmflow's code still show.
+// before xsimd includes them; warnings located in pmflow's code still show. (Clang, which builds
+// the fuzzer, has no -Wmaybe-uninitialized and would warn about the pragma itself.)
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <immintrin.h>
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 #include <xsimd/xsimd.hpp>
 #include <type_traits>

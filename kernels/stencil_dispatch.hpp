@@ -50,7 +50,7 @@ inline int stencil_id(std::string_view name, std::string_view where = "stencil_i
 template <class F, class... S>
 void dispatch_stencil_id_in(StencilList<S...>, int id, F&& f) {
     int i = 0;
-    ((i++ == id ? (f.template operator()<S>(), true) : false) || ...);
+    (void)((i++ == id ? (f.template operator()<S>(), true) : false) || ...);
 }
 template <class F>
 void dispatch_stencil_id(int id, F&& f) {

@@ -5,7 +5,7 @@
 
 namespace pmf::drivers::gas {
 
-BeckerProfile::BeckerProfile(double mach, double gamma, double mu, double x0) : m_g(gamma), m_mu(mu), m_x0(x0) {
+BeckerProfile::BeckerProfile(double mach, double gamma, double mu, double x0) : m_g(gamma), m_x0(x0) {
     require(mach > 1, "BeckerProfile", "Mach number ", mach, " must exceed 1");
     require(mu > 0, "BeckerProfile", "viscosity ", mu, " must be positive");
     const double g = gamma;

@@ -36,7 +36,7 @@ class BeckerProfile {
 
   private:
     double position(double u) const;
-    double m_g, m_mu, m_x0, m_u1, m_u2, m_m, m_H, m_C, m_shift = 0;
+    double m_g, m_x0, m_u1, m_u2, m_m, m_H, m_C, m_shift = 0;
 };
 
 struct InitialCondition {
