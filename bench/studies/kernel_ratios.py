@@ -4,34 +4,34 @@ Runs bench_kernels at 1 thread on the chosen particle sets, takes the median of 
 each benchmark's ns_per_particle (remesh_split: ns_per_node), and prints, per pair, the tuned and
 reference figures of the same run and their ratio, lowest ratio first, marking those under the
 factor that issue 2 asks for (5x). Writes the Google Benchmark JSON beside, with --json.
-  ./pmflow bench --study kernel-ratios [--sets lattice walls shuffled] [--repetitions 3]
-                                       [--min-time 0.2] [--filter REGEX] [--json FILE]
+  ./pmflow bench --study kernel-ratios [--ops p2m m2p m2p3 remesh remesh_split]
+                                       [--sets lattice walls shuffled] [--repetitions 3]
+                                       [--min-time 0.2] [--json FILE]
 """
 import argparse
 import json
 import os
-import re
 import statistics
 import subprocess
 import sys
 import tempfile
 
-OPS = "(p2m|m2p|m2p3|remesh|remesh_split)"
+OPS = ["p2m", "m2p", "m2p3", "remesh", "remesh_split"]
 FACTOR = 5.0
 
 
 def main():
     ap = argparse.ArgumentParser(prog="./pmflow bench --study kernel-ratios")
     ap.add_argument("--build", required=True)
+    ap.add_argument("--ops", nargs="+", default=OPS, choices=OPS)
     ap.add_argument("--sets", nargs="+", default=["lattice", "walls", "shuffled"])
     ap.add_argument("--repetitions", type=int, default=3)
     ap.add_argument("--min-time", type=float, default=0.2)
-    ap.add_argument("--filter", default=None, help="extra regex a benchmark name must match (Python re.search)")
     ap.add_argument("--json", help="keep the Google Benchmark JSON here")
     a = ap.parse_args()
 
     exe = os.path.join(a.build, "bench", "bench_kernels")
-    regex = f"^{OPS}/[123]d/[a-z0-9]+/(simd|reference)/({'|'.join(a.sets)})"
+    regex = f"^({'|'.join(a.ops)})/[123]d/[a-z0-9]+/(simd|reference)/({'|'.join(a.sets)})"
     out = a.json or tempfile.mkstemp(suffix=".json")[1]
     cmd = [exe, f"--benchmark_filter={regex}", f"--benchmark_min_time={a.min_time}",
            f"--benchmark_repetitions={a.repetitions}", f"--benchmark_out={out}", "--benchmark_out_format=json"]
@@ -55,7 +55,7 @@ def main():
 
     rows = []
     for name, t in med.items():
-        if "/simd/" not in name or (a.filter and not re.search(a.filter, name)):
+        if "/simd/" not in name:
             continue
         ref = med.get(name.replace("/simd/", "/reference/"))
         if ref and t > 0:
@@ -66,7 +66,7 @@ def main():
           f"medians of {a.repetitions}, ns per particle (remesh_split: per node, all sweeps)")
     print(f"{'benchmark':40s} {'tuned':>9s} {'reference':>10s} {'ratio':>7s}")
     for q, name, t, ref in rows:
-        mark = "  < 5x" if q < FACTOR else ""
+        mark = f"  < {FACTOR:g}x" if q < FACTOR else ""
         print(f"{name:40s} {t:9.2f} {ref:10.2f} {q:6.2f}x{mark}")
     low = [r for r in rows if r[0] < FACTOR]
     print(f"{len(low)} of {len(rows)} pairs under {FACTOR:g}x")
