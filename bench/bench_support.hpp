@@ -1,5 +1,6 @@
 // Shared pieces of the benchmark binaries: provenance context, the ns-per-particle counter, and the
-// smoke mode (PMF_BENCH_SMOKE=1) in which every benchmark runs once on a small problem as a ctest.
+// smoke mode (PMF_BENCH_SMOKE=1) in which every benchmark runs once on a small problem as a ctest,
+// and the unbinned mode (PMF_BENCH_UNBINNED=1).
 #pragma once
 #include "engine/config.hpp"
 #include "engine/isa.hpp"
@@ -18,6 +19,13 @@ inline bool smoke() {
     return s && *s && std::string(s) != "0";
 }
 
+/// PMF_BENCH_UNBINNED=1: the tuned P2M / M2P take untiled particles in their own order
+/// (P2MArgs / M2PArgs::bin_unordered = false), to compare with the binning they do by default.
+inline bool unbinned() {
+    const char* s = std::getenv("PMF_BENCH_UNBINNED");
+    return s && *s && std::string(s) != "0";
+}
+
 /// Records what produced the numbers in the JSON "context" block.
 inline void add_provenance() {
     const char* rev = std::getenv("PMF_GIT_REVISION");
@@ -26,6 +34,7 @@ inline void add_provenance() {
     benchmark::AddCustomContext("pmf_threads", std::to_string(omp_get_max_threads()));
     benchmark::AddCustomContext("pmf_precision", sizeof(real) == 8 ? "double" : "float");
     benchmark::AddCustomContext("pmf_smoke", smoke() ? "1" : "0");
+    benchmark::AddCustomContext("pmf_unbinned", unbinned() ? "1" : "0");
 }
 
 /// Registers a benchmark measured in real time (OpenMP code), reported in milliseconds.

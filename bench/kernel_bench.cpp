@@ -3,8 +3,9 @@
 // cells (smoke: 64², 16³).
 //   lattice:  one particle per node in mesh order, moved by one advection step (< 1 cell) — what
 //             every remeshed step looks like; periodic, so rows of 1024 / 128 nodes;
-//   shuffled: the same particles in random order and the tuned kernels untiled for P2M (serial);
-//             `sort` measures the binning that turns it back into tiles;
+//   shuffled: the same particles in random order, without tiles: the tuned kernels bin them
+//             (kernels::binning_pays), or with PMF_BENCH_UNBINNED=1 take them in this order (P2M
+//             serially); `sort` measures the engine's binning that turns it back into tiles;
 //   walls:    the lattice between walls (p2m, m2p, m2p3 with M'4): rows of 1025 / 129 nodes, no
 //             multiple of the batch width, and particles that the step would carry out stopped
 //             at the wall.
@@ -105,6 +106,7 @@ P2MArgs<D> p2m_args(Particles<D>& P, MeshField<D>& out, int ncomp) {
     for (int c = 0; c < ncomp; ++c) a.values[c] = P.set.template get<Value>(c);
     a.out = out.view();
     a.tiles = P.tiles;
+    a.bin_unordered = !bench::unbinned();
     return a;
 }
 
@@ -143,6 +145,7 @@ void bm_m2p(benchmark::State& st, std::string stencil, bool reference, Set set, 
     a.ncomp = ncomp;
     a.in = in.view();
     for (int c = 0; c < ncomp; ++c) a.out[c] = out[c].data();
+    a.bin_unordered = !bench::unbinned();
     std::size_t one_by_one = 0;
     a.one_by_one = &one_by_one;
     bench::ItemTimer t;

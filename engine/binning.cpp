@@ -11,20 +11,32 @@
 namespace pmf {
 
 template <int D>
-void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& pos, std::size_t count) {
-    require(count < std::numeric_limits<std::uint32_t>::max(), "Binning::compute", "too many particles: ", count);
+void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& pos, std::size_t count,
+                         std::string_view where, Key by) {
+    require(count < std::numeric_limits<std::uint32_t>::max(), where, "too many particles to bin: ", count);
     std::size_t ncells = grid.nodes();
-    require(ncells < std::numeric_limits<std::uint32_t>::max(), "Binning::compute", "too many cells: ", ncells);
+    require(ncells < std::numeric_limits<std::uint32_t>::max(), where, "too many cells to bin: ", ncells);
     const int nt = omp_get_max_threads();
+    // Two stable counting sorts: by bucket (bucket_cells consecutive cells), then, bucket by
+    // bucket, by cell. Each pass writes to few places at a time: the first to one stream per
+    // bucket, the second inside its bucket's range, with a histogram of bucket_cells counters in
+    // L2 (one sort over all cells, with a histogram per thread of every cell, took 2/3 of
+    // p2m/3d/cic/simd/shuffled's 37.6 ns, its counters and writes random over 8 MiB each).
+    const std::size_t nbuckets = (ncells + bucket_cells - 1) / bucket_cells;
     m_key.resize(count);
     m_perm.resize(count);
-    m_counts.assign(std::size_t(nt) * ncells, 0);
+    m_bucket_key.resize(count);
+    m_bucket_index.resize(count);
     m_cell_start.resize(ncells + 1);
+    m_counts.assign(std::size_t(nt) * nbuckets, 0);
 
     std::array<double, D> lo, inv_h, hi_ok;
     std::array<std::uint32_t, D> mult;
+    std::array<int, D> past_end; // the cell of s ≥ n
     std::uint32_t m = 1;
+    const double shift = by == Key::nearest_node ? 0.5 : 0.0;
     for (int d = 0; d < D; ++d) {
+        past_end[d] = by == Key::nearest_node && grid.periodic[d] ? 0 : grid.n[d] - 1;
         lo[d] = grid.lo[d];
         inv_h[d] = 1.0 / grid.h[d];
         hi_ok[d] = grid.hi(d);
@@ -38,14 +50,16 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     {
         const int t = omp_get_thread_num();
         const std::size_t b = count * t / nt, e = count * (t + 1) / nt;
-        std::uint32_t* cnt = m_counts.data() + std::size_t(t) * ncells;
+        std::uint32_t* cnt = m_counts.data() + std::size_t(t) * nbuckets;
         for (std::size_t i = b; i < e; ++i) {
             std::uint32_t key = 0;
             bool ok = true;
             for (int d = 0; d < D; ++d) {
                 const double x = pos[d][i];
                 ok = ok && x >= lo[d] && x <= hi_ok[d]; // NaN fails too
-                const int c = std::clamp(int(std::floor((x - lo[d]) * inv_h[d])), 0, grid.n[d] - 1);
+                // floor by truncation where s ≥ 0; NaN and s < 0 to cell 0 without a cast of them
+                const double s = (x - lo[d]) * inv_h[d] + shift;
+                const int c = s >= 0 ? (s < grid.n[d] ? int(s) : past_end[d]) : 0;
                 key += std::uint32_t(c) * mult[d];
             }
             if (!ok) {
@@ -53,7 +67,7 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
                 key = 0;
             }
             m_key[i] = key;
-            ++cnt[key];
+            ++cnt[key / bucket_cells];
         }
     }
     const std::size_t first_bad = *std::min_element(bad.begin(), bad.end());
@@ -61,44 +75,61 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
         for (int d = 0; d < D; ++d) {
             const double x = pos[d][first_bad];
             if (!(x >= lo[d] && x <= hi_ok[d]))
-                fail("Binning::compute", "particle ", first_bad, " has x[", d, "] = ", x, " outside the ",
+                fail(where, "particle ", first_bad, " has x[", d, "] = ", x, " outside the ",
                      grid.periodic[d] ? "periodic" : "non-periodic", " domain [", lo[d], ", ", hi_ok[d], "]");
         }
     }
 
-    // Two-level exclusive scan in (cell, thread) order: totals per cell range, then offsets.
-    m_range_total.assign(nt + 1, 0);
-#pragma omp parallel num_threads(nt)
-    {
-        const int t = omp_get_thread_num();
-        const std::size_t cb = ncells * t / nt, ce = ncells * (t + 1) / nt;
-        std::uint32_t s = 0;
-        for (std::size_t c = cb; c < ce; ++c)
-            for (int u = 0; u < nt; ++u) s += m_counts[std::size_t(u) * ncells + c];
-        m_range_total[t + 1] = s;
-#pragma omp barrier
-#pragma omp single
-        for (int u = 0; u < nt; ++u) m_range_total[u + 1] += m_range_total[u];
-        std::uint32_t run = m_range_total[t];
-        for (std::size_t c = cb; c < ce; ++c) {
-            m_cell_start[c] = run;
-            for (int u = 0; u < nt; ++u) {
-                std::uint32_t& k = m_counts[std::size_t(u) * ncells + c];
-                const std::uint32_t n = k;
-                k = run; // becomes thread u's write offset for cell c
-                run += n;
-            }
+    // Exclusive scan in (bucket, thread) order: each thread's write offset per bucket, and where
+    // each bucket starts.
+    m_bucket_start.resize(nbuckets + 1);
+    std::uint32_t run = 0;
+    for (std::size_t k = 0; k < nbuckets; ++k) {
+        m_bucket_start[k] = run;
+        for (int u = 0; u < nt; ++u) {
+            std::uint32_t& c = m_counts[std::size_t(u) * nbuckets + k];
+            const std::uint32_t n = c;
+            c = run;
+            run += n;
         }
     }
-    m_cell_start[ncells] = std::uint32_t(count);
+    m_bucket_start[nbuckets] = run;
 
 #pragma omp parallel num_threads(nt)
     {
         const int t = omp_get_thread_num();
         const std::size_t b = count * t / nt, e = count * (t + 1) / nt;
-        std::uint32_t* off = m_counts.data() + std::size_t(t) * ncells;
-        for (std::size_t i = b; i < e; ++i) m_perm[off[m_key[i]]++] = std::uint32_t(i);
+        std::uint32_t* off = m_counts.data() + std::size_t(t) * nbuckets;
+        for (std::size_t i = b; i < e; ++i) {
+            const std::uint32_t key = m_key[i], at = off[key / bucket_cells]++;
+            m_bucket_key[at] = key;
+            m_bucket_index[at] = std::uint32_t(i);
+        }
     }
+
+    // Bucket by bucket (each one's result independent of who sorts it): counts per cell, their
+    // scan into cell_start, and the stable scatter into the bucket's range of the permutation.
+#pragma omp parallel num_threads(nt)
+    {
+        std::vector<std::uint32_t> local(bucket_cells);
+#pragma omp for schedule(dynamic, 1)
+        for (std::ptrdiff_t k = 0; k < std::ptrdiff_t(nbuckets); ++k) {
+            const std::uint32_t first = std::uint32_t(k) * std::uint32_t(bucket_cells);
+            const std::uint32_t cells = std::uint32_t(std::min(bucket_cells, ncells - first));
+            const std::uint32_t b = m_bucket_start[k], e = m_bucket_start[k + 1];
+            std::fill_n(local.begin(), cells, 0u);
+            for (std::uint32_t i = b; i < e; ++i) ++local[m_bucket_key[i] - first];
+            std::uint32_t at = b;
+            for (std::uint32_t c = 0; c < cells; ++c) {
+                m_cell_start[first + c] = at;
+                const std::uint32_t n = local[c];
+                local[c] = at;
+                at += n;
+            }
+            for (std::uint32_t i = b; i < e; ++i) m_perm[local[m_bucket_key[i] - first]++] = m_bucket_index[i];
+        }
+    }
+    m_cell_start[ncells] = std::uint32_t(count);
 
     // One tile per non-empty slab.
     m_tiles.clear();

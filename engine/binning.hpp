@@ -1,8 +1,9 @@
 // Deterministic, stable, parallel counting sort of particles by cell (DESIGN.md §2.3).
 //
-// compute(): per-thread counts over contiguous particle chunks → a two-level scan in (cell, thread)
-// order → an in-order scatter. The resulting permutation is the unique stable sort by cell index
-// (x fastest), so it does not depend on the thread count. No atomics; buffers persist between calls.
+// compute(): a stable counting sort by bucket (2^14 consecutive cells: per-thread counts over
+// contiguous particle chunks, a scan in (bucket, thread) order, an in-order scatter), then, bucket
+// by bucket on the threads, a stable counting sort by cell. The resulting permutation is the unique
+// stable sort by cell index (x fastest), so it does not depend on the thread count. No atomics; buffers persist between calls.
 // Cells are floor((x - lo)/h) per axis; a particle outside a non-periodic axis [lo, hi], or outside
 // [lo, lo + L] on a periodic axis, is an error that names it. The sorted order groups particles by
 // slab, and tiles() gives one TileRange per non-empty slab for the tiled kernels.
@@ -13,6 +14,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <vector>
 
 namespace pmf {
@@ -20,14 +22,23 @@ namespace pmf {
 template <int D>
 class Binning {
   public:
-    /// Sorts `count` particles with positions pos[d][i] on `grid`.
-    void compute(const Grid<D>& grid, const std::array<const real*, D>& pos, std::size_t count);
+    /// What a particle is sorted by: its cell, floor((x − lo)/h) per axis, or its nearest node,
+    /// floor((x − lo)/h + ½) (node n of a periodic axis is node 0). The nearest node gives a
+    /// lattice moved by less than half a cell its mesh order back; cells do not (two particles of
+    /// neighbouring nodes share a cell where they moved apart by less than a cell).
+    enum class Key { cell, nearest_node };
+
+    /// Sorts `count` particles with positions pos[d][i] on `grid`; a particle outside the domain
+    /// is a pmf::Error from `where`.
+    void compute(const Grid<D>& grid, const std::array<const real*, D>& pos, std::size_t count,
+                 std::string_view where = "Binning::compute", Key by = Key::cell);
 
     /// New particle i is old particle permutation()[i].
     std::span<const std::uint32_t> permutation() const noexcept { return m_perm; }
     /// Tiles of the sorted order (one per non-empty slab, increasing).
     std::span<const TileRange> tiles() const noexcept { return m_tiles; }
-    /// cell_start()[c] .. cell_start()[c+1]: the sorted particles in cell c (size cells + 1).
+    /// cell_start()[c] .. cell_start()[c+1]: the sorted particles in cell (or nearest node) c
+    /// (size cells + 1).
     std::span<const std::uint32_t> cell_start() const noexcept { return m_cell_start; }
 
     /// Sorts and permutes a particle set in place; returns the tiles of the new order.
@@ -41,7 +52,8 @@ class Binning {
     }
 
   private:
-    std::vector<std::uint32_t> m_key, m_perm, m_counts, m_cell_start, m_range_total;
+    static constexpr std::size_t bucket_cells = std::size_t(1) << 14; ///< cells a bucket (64 KiB of counts)
+    std::vector<std::uint32_t> m_key, m_perm, m_counts, m_cell_start, m_bucket_start, m_bucket_key, m_bucket_index;
     std::vector<TileRange> m_tiles;
 };
 

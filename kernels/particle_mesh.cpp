@@ -3,6 +3,10 @@
 #include "kernels/isa_dispatch.hpp"
 #include "kernels/stencil_dispatch.hpp"
 
+#include "engine/aligned_buffer.hpp"
+#include "engine/binning.hpp"
+
+#include <algorithm>
 #include <vector>
 
 namespace pmf::kernels {
@@ -56,8 +60,8 @@ thread_local Scratch t_scratch;
 template <int D>
 [[noreturn]] void outside(std::string_view where, const Grid<D>& g, const std::type_identity_t<std::array<const real*, D>>& pos,
                           std::size_t p) {
-    int axis = 0;
-    for (int d = 0; d < D; ++d)
+    int axis = 0; // the first axis outside, as Binning::compute names it
+    for (int d = D - 1; d >= 0; --d)
         if (!(pos[d][p] >= real(g.lo[d]) && pos[d][p] <= real(g.hi(d)))) axis = d;
     fail(where, "particle ", p, " has x[", axis, "] = ", pos[axis][p], " outside the ",
          g.periodic[axis] ? "periodic" : "non-periodic", " domain [", g.lo[axis], ", ", g.hi(axis), "]");
@@ -66,15 +70,114 @@ template <int D>
 } // namespace
 
 template <int D>
-void p2m(std::string_view stencil, const P2MArgs<D>& a, Isa isa) {
-    check_args(stencil, a, "p2m");
-    const int id = stencil_id(stencil, "p2m");
+bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
+                  const std::type_identity_t<std::array<const real*, D>>& pos, std::size_t count) {
+    if (count < bin_min_count || g.nodes() > 8 * count) return false;
+    const int support = dispatch_stencil(stencil, []<class S>() { return S::support; }, "binning_pays");
+    int nodes = ncomp;
+    for (int d = 0; d < D; ++d) nodes *= support;
+    if (nodes < bin_min_nodes) return false;
+    // Cell index (x fastest) as Binning computes it; anything outside counts as cell 0 here.
+    const auto key = [&](std::size_t p) {
+        std::int64_t k = 0, m = 1;
+        for (int d = 0; d < D; ++d) {
+            const double t = (double(pos[d][p]) - g.lo[d]) / g.h[d];
+            k += (t >= 0 ? (t < g.n[d] ? std::int64_t(t) : g.n[d] - 1) : 0) * m;
+            m *= g.n[d];
+        }
+        return k;
+    };
+    const std::int64_t row = D == 1 ? 2 : g.n[0];
+    std::size_t far = 0;
+    for (std::size_t j = 0; j < bin_samples; ++j) {
+        const std::size_t p = j * (count - 1) / bin_samples;
+        const std::int64_t step = key(p + 1) - key(p);
+        far += step > row || step < -row;
+    }
+    return 4 * far > bin_samples;
+}
+
+namespace {
+
+/// What an untiled call that bins keeps between calls (per calling thread): the binning and the
+/// sorted copies of positions, values (P2M) or results (M2P), in columns of `stride` reals.
+template <int D>
+struct Binned {
+    Binning<D> bin;
+    AlignedBuffer<real> columns;
+    std::size_t stride = 0;
+
+    real* column(int k) { return columns.data() + std::size_t(k) * stride; }
+    void fit(std::size_t count, int ncolumns) {
+        stride = (count + 7) / 8 * 8; // 64-byte aligned columns
+        if (stride * std::size_t(ncolumns) > columns.size()) columns.reset(stride * std::size_t(ncolumns));
+    }
+};
+template <int D>
+Binned<D>& binned() {
+    thread_local Binned<D> b;
+    return b;
+}
+
+/// to[c][k] = from[c][perm[k]] (gather == true) or to[c][perm[k]] = from[c][k], for c < n: one
+/// column after the other, so that the random side is one column (16 MiB at 128³, in L3) and not
+/// all of them (p2m/3d/cic/simd/shuffled: 4 columns at once, 35.9 ns; one at a time, ...).
+void permute_columns(std::span<const std::uint32_t> perm, const real* const* from, real* const* to, int n,
+                     bool gather) {
+    constexpr std::size_t block = 4096;
+    const std::size_t count = perm.size();
+    const std::ptrdiff_t blocks = std::ptrdiff_t((count + block - 1) / block);
+    const std::uint32_t* p = perm.data();
+    for (int c = 0; c < n; ++c) {
+        const real* __restrict src = from[c];
+        real* __restrict dst = to[c];
+#pragma omp parallel for schedule(static)
+        for (std::ptrdiff_t k = 0; k < blocks; ++k) {
+            const std::size_t b = std::size_t(k) * block, e = std::min(b + block, count);
+            if (gather)
+                for (std::size_t i = b; i < e; ++i) dst[i] = src[p[i]];
+            else
+                for (std::size_t i = b; i < e; ++i) dst[p[i]] = src[i];
+        }
+    }
+}
+
+template <int D>
+std::size_t run_p2m(int id, const P2MArgs<D>& a, Isa isa) {
     Scratch& s = t_scratch;
     if (s.deferred.size() < a.count) s.deferred.resize(a.count, 0); // kept zero by the kernel
     s.tile_deferred.assign(a.tiles.size(), 0);
     const P2MScratch scratch{s.deferred.data(), s.tile_deferred.data()};
-    const std::size_t bad =
-        dispatch_isa<P2MKernel, D>(isa, [&]<class K>() { return K::p2m(id, a, scratch); });
+    return dispatch_isa<P2MKernel, D>(isa, [&]<class K>() { return K::p2m(id, a, scratch); });
+}
+
+} // namespace
+
+template <int D>
+void p2m(std::string_view stencil, const P2MArgs<D>& a, Isa isa) {
+    check_args(stencil, a, "p2m");
+    const int id = stencil_id(stencil, "p2m");
+    std::size_t bad = no_particle;
+    if (a.tiles.empty() && a.bin_unordered && binning_pays(stencil, a.ncomp, a.grid, a.pos, a.count)) {
+        // Sorted copies of positions and values, deposited in the binning's tiles.
+        Binned<D>& s = binned<D>();
+        s.bin.compute(a.grid, a.pos, a.count, "p2m", Binning<D>::Key::nearest_node); // names a particle outside
+        s.fit(a.count, D + a.ncomp);
+        P2MArgs<D> b = a;
+        const real* from[D + max_fields];
+        real* to[D + max_fields];
+        for (int k = 0; k < D + a.ncomp; ++k) {
+            from[k] = k < D ? a.pos[k] : a.values[k - D];
+            to[k] = s.column(k);
+            (k < D ? b.pos[k] : b.values[k - D]) = to[k];
+        }
+        permute_columns(s.bin.permutation(), from, to, D + a.ncomp, true);
+        b.tiles = s.bin.tiles();
+        bad = run_p2m(id, b, isa);
+        if (bad != no_particle) bad = s.bin.permutation()[bad];
+    } else {
+        bad = run_p2m(id, a, isa);
+    }
     if (bad != no_particle) outside("p2m", a.grid, a.pos, bad);
 }
 template <int D>
@@ -85,7 +188,27 @@ template <int D>
 void m2p(std::string_view stencil, const M2PArgs<D>& a, Isa isa) {
     check_args(stencil, a, "m2p");
     const int id = stencil_id(stencil, "m2p");
-    const std::size_t bad = dispatch_isa<M2PKernel, D>(isa, [&]<class K>() { return K::m2p(id, a); });
+    const auto run = [&](const M2PArgs<D>& b) {
+        return dispatch_isa<M2PKernel, D>(isa, [&]<class K>() { return K::m2p(id, b); });
+    };
+    std::size_t bad = no_particle;
+    if (a.bin_unordered && binning_pays(stencil, a.ncomp, a.grid, a.pos, a.count)) {
+        // Sorted copies of the positions, results in sorted order, scattered back.
+        Binned<D>& s = binned<D>();
+        s.bin.compute(a.grid, a.pos, a.count, "m2p", Binning<D>::Key::nearest_node);
+        s.fit(a.count, D + a.ncomp);
+        M2PArgs<D> b = a;
+        real* to[D];
+        for (int d = 0; d < D; ++d) b.pos[d] = to[d] = s.column(d);
+        permute_columns(s.bin.permutation(), a.pos.data(), to, D, true);
+        const real* results[max_fields];
+        for (int c = 0; c < a.ncomp; ++c) results[c] = b.out[c] = s.column(D + c);
+        bad = run(b);
+        if (bad != no_particle) bad = s.bin.permutation()[bad];
+        else permute_columns(s.bin.permutation(), results, a.out.data(), a.ncomp, false);
+    } else {
+        bad = run(a);
+    }
     if (bad != no_particle) outside("m2p", a.grid, a.pos, bad);
 }
 template <int D>
@@ -94,6 +217,8 @@ void m2p(std::string_view stencil, const M2PArgs<D>& a) {
 }
 
 #define PMF_INSTANTIATE(D)                                                                                   \
+    template bool binning_pays<D>(std::string_view, int, const Grid<D>&, const std::array<const real*, D>&,    \
+                                  std::size_t);                                                          \
     template void check_args<D>(std::string_view, const P2MArgs<D>&, std::string_view);                    \
     template void check_args<D>(std::string_view, const M2PArgs<D>&, std::string_view);                    \
     template void p2m<D>(std::string_view, const P2MArgs<D>&, Isa);                                        \

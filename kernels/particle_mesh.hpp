@@ -35,8 +35,11 @@ struct P2MArgs {
     int ncomp = 1;                             ///< fields deposited (sharing one weight evaluation)
     std::array<const real*, max_fields> values{}; ///< values[c][p]
     MeshView<D> out;                           ///< ncomp components, ghosts ≥ reach + 1; accumulated into
-    std::span<const TileRange> tiles;          ///< particle tiles (Binning or lattice_tiles); empty: serial
+    std::span<const TileRange> tiles;          ///< particle tiles (Binning or lattice_tiles); empty: see below
     std::size_t* one_by_one = nullptr;         ///< tuned kernels, if set: particles taken one at a time
+    /// Tuned kernels, without tiles: bin the particles first where they are out of cell order
+    /// (binning_pays); otherwise, and with false, one serial range in the given order.
+    bool bin_unordered = true;
 };
 
 template <int D>
@@ -48,7 +51,31 @@ struct M2PArgs {
     MeshView<D> in;                            ///< ncomp components with filled ghosts
     std::array<real*, max_fields> out{};       ///< out[c][p] (assigned)
     std::size_t* one_by_one = nullptr;         ///< tuned kernels, if set: particles taken one at a time
+    /// Tuned kernels: bin the particles first where they are out of cell order (binning_pays).
+    bool bin_unordered = true;
 };
+
+/// Whether the tuned kernels bin an untiled call's particles before they run (P2MArgs /
+/// M2PArgs::bin_unordered). Particles in random order make every batch a scalar one and every
+/// stencil row a random access to the mesh; sorted by nearest node, a permuted lattice is a
+/// lattice again and the P2M runs in tiles on the threads. The kernels then sort (pmf::Binning,
+/// Key::nearest_node), gather
+/// the positions and values into scratch kept by the calling thread ((D + ncomp) reals a particle),
+/// run on the sorted copy and (M2P) scatter the results back: the values are those of the sorted
+/// set, which the comparisons with the reference see as any other order. The test depends on the
+/// call only, not on the threads (the same particles are binned or not on any thread count):
+///   - at least bin_min_count particles, and no more than 8 cells a particle (the binning's cost
+///     grows with the cells);
+///   - at least bin_min_nodes mesh nodes a particle over the components (support^D · ncomp): below
+///     that the random accesses cost less than the binning (one thread, shuffled 2D sets: CIC
+///     p2m 10.9 ns in the given order, 14.4 binned; 3D CIC, 8 nodes, 28.2 and 21.9);
+///   - more than a quarter of bin_samples evenly spaced pairs of consecutive particles more than
+///     one row of cells apart (a lattice in mesh order has none, a shuffled set nearly all).
+inline constexpr std::size_t bin_min_count = 1024, bin_samples = 256;
+inline constexpr int bin_min_nodes = 8;
+template <int D>
+bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
+                  const std::type_identity_t<std::array<const real*, D>>& pos, std::size_t count);
 
 /// Where the tuned kernels cut their W-lane batches by rows. With particles one per node (count =
 /// nodes, as remeshing leaves them, x fastest) on rows of n_x nodes that are no multiple of W (the

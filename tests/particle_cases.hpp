@@ -31,6 +31,7 @@ struct ParticleCase {
     std::array<std::vector<real>, D> x;
     std::vector<std::vector<real>> q;
     std::vector<TileRange> tiles;
+    bool bin = true; ///< P2MArgs / M2PArgs::bin_unordered
     std::size_t count() const { return x[0].size(); }
 
     kernels::P2MArgs<D> p2m_args(const MeshView<D>& out, int ncomp, bool tiled = true) const {
@@ -42,6 +43,7 @@ struct ParticleCase {
         for (int c = 0; c < ncomp; ++c) a.values[c] = q[c].data();
         a.out = out;
         if (tiled) a.tiles = tiles;
+        a.bin_unordered = bin;
         return a;
     }
     kernels::M2PArgs<D> m2p_args(const MeshView<D>& in, int ncomp, std::vector<std::vector<real>>& out) const {
@@ -53,6 +55,7 @@ struct ParticleCase {
         a.in = in;
         out.assign(ncomp, std::vector<real>(count()));
         for (int c = 0; c < ncomp; ++c) a.out[c] = out[c].data();
+        a.bin_unordered = bin;
         return a;
     }
 };
@@ -122,7 +125,8 @@ ParticleCase<D> make_case(Layout layout, const Grid<D>& g, int ncomp, unsigned s
         }
         c.tiles.assign(b.tiles().begin(), b.tiles().end());
         if (layout == Layout::shuffled) {
-            // A shuffled set has no tiles: the tuned P2M deposits it in one serial range.
+            // A shuffled set has no tiles: the tuned kernels bin it (kernels::binning_pays) or,
+            // with bin = false, take it in one serial range.
             std::vector<std::size_t> order(n);
             for (std::size_t p = 0; p < n; ++p) order[p] = p;
             std::shuffle(order.begin(), order.end(), rng);

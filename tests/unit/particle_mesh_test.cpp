@@ -75,15 +75,30 @@ void compare_all() {
         // three components where the gathers take them in one sweep (lattice: spans ≤ 1; advected:
         // spans to 2, SX = s + 2)
         const int ncomp = layout == Layout::lattice || layout == Layout::advected ? 3 : 1 + int(layout) % 3;
-        const auto c = test::make_case<D>(layout, g, ncomp, 17 + int(layout));
-        for (Isa isa : available_isas())
-            for (auto s : stencil_names) {
-                SCOPED_TRACE(std::string(s) + " " + test::to_string(layout) + " " + std::string(to_string(isa)) +
-                             " D=" + std::to_string(D));
-                // 1e-12 relative: the tuned kernels sum the same terms in another order (and with FMA).
-                EXPECT_LE(p2m_relative_error<D>(s, c, ncomp, isa), 1e-12);
-                EXPECT_LE(m2p_relative_error<D>(s, c, ncomp, isa), 1e-12);
+        auto c = test::make_case<D>(layout, g, ncomp, 17 + int(layout));
+        // The shuffled set twice: binned by the kernels (kernels::binning_pays holds for it, below)
+        // and in its own order.
+        for (bool bin : {true, false}) {
+            if (!bin && layout != Layout::shuffled) continue;
+            c.bin = bin;
+            std::array<const real*, D> x;
+            for (int d = 0; d < D; ++d) x[d] = c.x[d].data();
+            if (layout == Layout::shuffled) { // binned where its stencil and components reach 8 nodes
+                EXPECT_TRUE(binning_pays("mp4", ncomp, g, x, c.count()));
+                EXPECT_EQ(binning_pays("cic", 1, g, x, c.count()), D == 3);
             }
+            if (layout == Layout::lattice || layout == Layout::advected) { // in mesh order: never
+                EXPECT_FALSE(binning_pays("lambda64", ncomp, g, x, c.count()));
+            }
+            for (Isa isa : available_isas())
+                for (auto s : stencil_names) {
+                    SCOPED_TRACE(std::string(s) + " " + test::to_string(layout) + (bin ? "" : " unbinned") + " " +
+                                 std::string(to_string(isa)) + " D=" + std::to_string(D));
+                    // 1e-12 relative: the tuned kernels sum the same terms in another order (and with FMA).
+                    EXPECT_LE(p2m_relative_error<D>(s, c, ncomp, isa), 1e-12);
+                    EXPECT_LE(m2p_relative_error<D>(s, c, ncomp, isa), 1e-12);
+                }
+        }
     }
 }
 
@@ -249,7 +264,8 @@ void check_paths(const Grid<D>& g) {
     for (int d = 1; d < D; ++d) rows *= std::size_t(g.n[d]);
     const std::size_t row = std::size_t(g.n[0]);
     for (Layout layout : {Layout::lattice, Layout::advected, Layout::shuffled}) {
-        const auto c = test::make_case<D>(layout, g, 1, 5);
+        auto c = test::make_case<D>(layout, g, 1, 5);
+        c.bin = false; // the shuffled set in its own order (the binned one: PermutedLatticeIsBinned…)
         for (Isa isa : available_isas())
             for (auto s : stencil_names) {
                 const std::size_t W = lanes(isa);
@@ -317,6 +333,62 @@ TEST(ParticleMesh, LatticeBatchesStayOnTheVectorPaths) {
     check_paths(Grid<3>::make({32, 16, 24}, {0, 0, 0}, {1, 0.5, 0.75}, {true, true, true}));
     check_paths(Grid<2>::make({64, 40}, {0, 0}, {1, 0.625}, {false, false}));
     check_paths(Grid<3>::make({32, 16, 24}, {0, 0, 0}, {1, 0.5, 0.75}, {false, false, false}));
+}
+
+namespace {
+
+/// A lattice in random order, without tiles: the tuned kernels bin it back (binning_pays) and
+/// then take nearly all of it on their vector paths, as the lattice in mesh order.
+template <int D>
+void check_permuted_lattice(const Grid<D>& g) {
+    auto c = test::make_case<D>(Layout::lattice, g, 1, 5);
+    const auto in_order = c;
+    std::vector<std::uint32_t> order(c.count());
+    for (std::uint32_t p = 0; p < order.size(); ++p) order[p] = p;
+    std::mt19937_64 rng(3);
+    std::shuffle(order.begin(), order.end(), rng);
+    for (int d = 0; d < D; ++d)
+        for (std::size_t p = 0; p < c.count(); ++p) c.x[d][p] = in_order.x[d][order[p]];
+    for (std::size_t p = 0; p < c.count(); ++p) c.q[0][p] = in_order.q[0][order[p]];
+    c.tiles.clear();
+    std::array<const real*, D> x;
+    for (int d = 0; d < D; ++d) x[d] = c.x[d].data();
+    for (Isa isa : available_isas())
+        for (auto s : {"cic", "mp4", "lambda42"}) {
+            if (!binning_pays(s, 1, g, x, c.count())) continue; // 2D CIC: 4 nodes a particle
+            const auto binned = one_by_one<D>(s, c, isa);
+            const auto lattice = one_by_one<D>(s, in_order, isa);
+            if (std::getenv("PMF_PATHS"))
+                std::printf("D=%d permuted %-6s %-8s p2m %zu m2p %zu (in order %zu %zu) of %zu\n", D,
+                            std::string(to_string(isa)).c_str(), s, binned[0], binned[1], lattice[0], lattice[1],
+                            c.count());
+            SCOPED_TRACE(std::string(s) + " " + std::string(to_string(isa)) + " D=" + std::to_string(D));
+            // Sorted by nearest node, the lattice (moved < ½ cell) is in mesh order again, in the
+            // same tiles: the same batches go one at a time (by cell, 25 % of the 2D set did on
+            // AVX-512 with M'4, where the lattice in order sends 15 of 2560).
+            EXPECT_EQ(binned[0], lattice[0]);
+            EXPECT_EQ(binned[1], lattice[1]);
+            // And the same sums in the same order: the fields and values are bitwise those of
+            // the lattice in mesh order with its tiles.
+            MeshField<D> got(g, 1, ghosts), want(g, 1, ghosts);
+            p2m(s, c.p2m_args(got.view(), 1), isa);
+            p2m(s, in_order.p2m_args(want.view(), 1), isa);
+            EXPECT_EQ(test::max_abs_diff(got, want), 0.0);
+            std::vector<std::vector<real>> v, w;
+            m2p(s, c.m2p_args(got.view(), 1, v), isa);
+            m2p(s, in_order.m2p_args(got.view(), 1, w), isa);
+            std::size_t same = 0;
+            for (std::size_t p = 0; p < c.count(); ++p) same += v[0][p] == w[0][order[p]];
+            EXPECT_EQ(same, c.count());
+        }
+}
+
+} // namespace
+
+TEST(ParticleMesh, PermutedLatticeIsBinnedBackOntoTheVectorPaths) {
+    check_permuted_lattice(Grid<2>::make({64, 40}, {0, 0}, {1, 0.625}, {true, true}));
+    check_permuted_lattice(Grid<3>::make({32, 16, 24}, {0, 0, 0}, {1, 0.5, 0.75}, {true, true, true}));
+    check_permuted_lattice(Grid<3>::make({32, 16, 24}, {0, 0, 0}, {1, 0.5, 0.75}, {false, false, false}));
 }
 
 TEST(ParticleMesh, LatticeRowsAreCutWhereShort) {

@@ -223,7 +223,7 @@ TEST(MeshField, BadGhostRulesAreErrors) {
 
 namespace {
 template <int D>
-void check_binning(int threads, std::size_t n, const Grid<D>& g) {
+void check_binning(int threads, std::size_t n, const Grid<D>& g, typename Binning<D>::Key by = Binning<D>::Key::cell) {
     std::mt19937_64 rng(11);
     std::array<std::vector<real>, D> x;
     std::array<const real*, D> p;
@@ -235,12 +235,15 @@ void check_binning(int threads, std::size_t n, const Grid<D>& g) {
         p[d] = x[d].data();
     }
     Binning<D> b;
-    test::with_threads(threads, [&] { b.compute(g, p, n); });
-    // Oracle: std::stable_sort by linear cell index.
+    test::with_threads(threads, [&] { b.compute(g, p, n, "Binning::compute", by); });
+    // Oracle: std::stable_sort by linear cell (or nearest node) index.
+    const bool nearest = by == Binning<D>::Key::nearest_node;
     auto key = [&](std::uint32_t i) {
         std::size_t k = 0, m = 1;
         for (int d = 0; d < D; ++d) {
-            int c = std::clamp(int(std::floor((x[d][i] - g.lo[d]) / g.h[d])), 0, g.n[d] - 1);
+            int c = int(std::floor((x[d][i] - g.lo[d]) / g.h[d] + (nearest ? 0.5 : 0.0)));
+            if (nearest && g.periodic[d] && c == g.n[d]) c = 0;
+            c = std::clamp(c, 0, g.n[d] - 1);
             k += c * m;
             m *= g.n[d];
         }
@@ -268,6 +271,15 @@ TEST(Binning, StableSortByCellAtOneAndTwoThreads) {
         check_binning<1>(threads, 5000, Grid<1>::make({4100}, {0}, {1}, {true}));
         check_binning<2>(threads, 20000, Grid<2>::make({40, 37}, {-1, 0}, {1, 2}, {true, false}));
         check_binning<3>(threads, 20000, Grid<3>::make({12, 10, 40}, {0, 0, 0}, {1, 1, 3}, {true, true, false}));
+        // More cells than a bucket of the first pass (2^14): 4 buckets, the last one short; and
+        // 5 of them, most cells empty.
+        check_binning<3>(threads, 30000, Grid<3>::make({40, 30, 50}, {0, 0, 0}, {1, 1, 1}, {false, true, false}));
+        check_binning<1>(threads, 3000, Grid<1>::make({70000}, {0}, {1}, {false}));
+        // By nearest node (what the tuned kernels sort an unordered call by), periodic and not.
+        check_binning<2>(threads, 20000, Grid<2>::make({40, 37}, {-1, 0}, {1, 2}, {true, false}),
+                         Binning<2>::Key::nearest_node);
+        check_binning<3>(threads, 30000, Grid<3>::make({40, 30, 50}, {0, 0, 0}, {1, 1, 1}, {false, true, false}),
+                         Binning<3>::Key::nearest_node);
     }
 }
 
