@@ -27,6 +27,8 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     m_perm.resize(count);
     m_bucket_key.resize(count);
     m_bucket_index.resize(count);
+    m_bucket_pos.resize(count);
+    m_from_bucket.resize(count);
     m_cell_start.resize(ncells + 1);
     m_counts.assign(std::size_t(nt) * nbuckets, 0);
 
@@ -104,6 +106,7 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
             const std::uint32_t key = m_key[i], at = off[key / bucket_cells]++;
             m_bucket_key[at] = key;
             m_bucket_index[at] = std::uint32_t(i);
+            m_bucket_pos[i] = at;
         }
     }
 
@@ -126,7 +129,11 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
                 local[c] = at;
                 at += n;
             }
-            for (std::uint32_t i = b; i < e; ++i) m_perm[local[m_bucket_key[i] - first]++] = m_bucket_index[i];
+            for (std::uint32_t i = b; i < e; ++i) {
+                const std::uint32_t to = local[m_bucket_key[i] - first]++;
+                m_perm[to] = m_bucket_index[i];
+                m_from_bucket[to] = i;
+            }
         }
     }
     m_cell_start[ncells] = std::uint32_t(count);
@@ -140,6 +147,39 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
         const std::size_t c1 = plane * std::size_t(std::min(grid.n[D - 1], (s + 1) * T));
         const TileRange r{m_cell_start[c0], m_cell_start[c1], s};
         if (r.end > r.begin) m_tiles.push_back(r);
+    }
+}
+
+template <int D>
+void Binning<D>::permute_column(const real* from, real* to, real* via, bool back) const {
+    const std::ptrdiff_t n = std::ptrdiff_t(m_perm.size()), nb = std::ptrdiff_t(m_bucket_start.size()) - 1;
+    const std::uint32_t* const pos = m_bucket_pos.data();
+    const std::uint32_t* const fb = m_from_bucket.data();
+    const std::uint32_t* const start = m_bucket_start.data();
+    // A bucket's range of `via` has left the caches since the whole column went through it: asked
+    // for line by line in order, ahead of the reads or writes in random order inside it.
+    const auto fetch = [&](std::ptrdiff_t k) {
+        for (std::uint32_t j = start[k]; j < start[k + 1]; j += 64 / sizeof(real)) __builtin_prefetch(via + j);
+    };
+#pragma omp parallel
+    {
+        if (!back) {
+#pragma omp for schedule(static)
+            for (std::ptrdiff_t i = 0; i < n; ++i) via[pos[i]] = from[i];
+#pragma omp for schedule(dynamic, 1)
+            for (std::ptrdiff_t k = 0; k < nb; ++k) {
+                fetch(k);
+                for (std::uint32_t j = start[k]; j < start[k + 1]; ++j) to[j] = via[fb[j]];
+            }
+        } else {
+#pragma omp for schedule(dynamic, 1)
+            for (std::ptrdiff_t k = 0; k < nb; ++k) {
+                fetch(k);
+                for (std::uint32_t j = start[k]; j < start[k + 1]; ++j) via[fb[j]] = from[j];
+            }
+#pragma omp for schedule(static)
+            for (std::ptrdiff_t i = 0; i < n; ++i) to[i] = via[pos[i]];
+        }
     }
 }
 

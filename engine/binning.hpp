@@ -41,6 +41,14 @@ class Binning {
     /// (size cells + 1).
     std::span<const std::uint32_t> cell_start() const noexcept { return m_cell_start; }
 
+    /// to[k] = from[permutation()[k]] (a column into sorted order), or with `back` from[k] into
+    /// to[permutation()[k]] (sorted order back into the particles'), through `via` (count reals):
+    /// first into the buckets' order (the particles read in order, one stream of writes per
+    /// bucket), then inside each bucket's range (in L2). Straight through the permutation, each
+    /// element is a random access to the whole column (p2m/3d/mp4/simd/shuffled: 4 columns 6.6 of
+    /// its 21.4 ns).
+    void permute_column(const real* from, real* to, real* via, bool back = false) const;
+
     /// Sorts and permutes a particle set in place; returns the tiles of the new order.
     template <class Set>
     std::span<const TileRange> sort(const Grid<D>& grid, Set& set) {
@@ -54,6 +62,8 @@ class Binning {
   private:
     static constexpr std::size_t bucket_cells = std::size_t(1) << 14; ///< cells a bucket (64 KiB of counts)
     std::vector<std::uint32_t> m_key, m_perm, m_counts, m_cell_start, m_bucket_start, m_bucket_key, m_bucket_index;
+    std::vector<std::uint32_t> m_bucket_pos;  ///< particle i's place in the buckets' order
+    std::vector<std::uint32_t> m_from_bucket; ///< sorted particle k's place in the buckets' order
     std::vector<TileRange> m_tiles;
 };
 

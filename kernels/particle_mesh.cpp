@@ -119,29 +119,6 @@ Binned<D>& binned() {
     return b;
 }
 
-/// to[c][k] = from[c][perm[k]] (gather == true) or to[c][perm[k]] = from[c][k], for c < n: one
-/// column after the other, so that the random side is one column (16 MiB at 128³, in L3) and not
-/// all of them (p2m/3d/cic/simd/shuffled: 4 columns at once, 35.9 ns; one at a time, ...).
-void permute_columns(std::span<const std::uint32_t> perm, const real* const* from, real* const* to, int n,
-                     bool gather) {
-    constexpr std::size_t block = 4096;
-    const std::size_t count = perm.size();
-    const std::ptrdiff_t blocks = std::ptrdiff_t((count + block - 1) / block);
-    const std::uint32_t* p = perm.data();
-    for (int c = 0; c < n; ++c) {
-        const real* __restrict src = from[c];
-        real* __restrict dst = to[c];
-#pragma omp parallel for schedule(static)
-        for (std::ptrdiff_t k = 0; k < blocks; ++k) {
-            const std::size_t b = std::size_t(k) * block, e = std::min(b + block, count);
-            if (gather)
-                for (std::size_t i = b; i < e; ++i) dst[i] = src[p[i]];
-            else
-                for (std::size_t i = b; i < e; ++i) dst[p[i]] = src[i];
-        }
-    }
-}
-
 template <int D>
 std::size_t run_p2m(int id, const P2MArgs<D>& a, Isa isa) {
     Scratch& s = t_scratch;
@@ -162,16 +139,13 @@ void p2m(std::string_view stencil, const P2MArgs<D>& a, Isa isa) {
         // Sorted copies of positions and values, deposited in the binning's tiles.
         Binned<D>& s = binned<D>();
         s.bin.compute(a.grid, a.pos, a.count, "p2m", Binning<D>::Key::nearest_node); // names a particle outside
-        s.fit(a.count, D + a.ncomp);
+        s.fit(a.count, D + a.ncomp + 1);
         P2MArgs<D> b = a;
-        const real* from[D + max_fields];
-        real* to[D + max_fields];
+        real* const via = s.column(D + a.ncomp);
         for (int k = 0; k < D + a.ncomp; ++k) {
-            from[k] = k < D ? a.pos[k] : a.values[k - D];
-            to[k] = s.column(k);
-            (k < D ? b.pos[k] : b.values[k - D]) = to[k];
+            s.bin.permute_column(k < D ? a.pos[k] : a.values[k - D], s.column(k), via);
+            (k < D ? b.pos[k] : b.values[k - D]) = s.column(k);
         }
-        permute_columns(s.bin.permutation(), from, to, D + a.ncomp, true);
         b.tiles = s.bin.tiles();
         bad = run_p2m(id, b, isa);
         if (bad != no_particle) bad = s.bin.permutation()[bad];
@@ -196,16 +170,18 @@ void m2p(std::string_view stencil, const M2PArgs<D>& a, Isa isa) {
         // Sorted copies of the positions, results in sorted order, scattered back.
         Binned<D>& s = binned<D>();
         s.bin.compute(a.grid, a.pos, a.count, "m2p", Binning<D>::Key::nearest_node);
-        s.fit(a.count, D + a.ncomp);
+        s.fit(a.count, D + a.ncomp + 1);
         M2PArgs<D> b = a;
-        real* to[D];
-        for (int d = 0; d < D; ++d) b.pos[d] = to[d] = s.column(d);
-        permute_columns(s.bin.permutation(), a.pos.data(), to, D, true);
-        const real* results[max_fields];
-        for (int c = 0; c < a.ncomp; ++c) results[c] = b.out[c] = s.column(D + c);
+        real* const via = s.column(D + a.ncomp);
+        for (int d = 0; d < D; ++d) {
+            s.bin.permute_column(a.pos[d], s.column(d), via);
+            b.pos[d] = s.column(d);
+        }
+        for (int c = 0; c < a.ncomp; ++c) b.out[c] = s.column(D + c);
         bad = run(b);
         if (bad != no_particle) bad = s.bin.permutation()[bad];
-        else permute_columns(s.bin.permutation(), results, a.out.data(), a.ncomp, false);
+        else
+            for (int c = 0; c < a.ncomp; ++c) s.bin.permute_column(b.out[c], a.out[c], via, true);
     } else {
         bad = run(a);
     }

@@ -283,6 +283,37 @@ TEST(Binning, StableSortByCellAtOneAndTwoThreads) {
     }
 }
 
+TEST(Binning, ColumnsGoIntoSortedOrderAndBack) {
+    // permute_column through the buckets' order is the permutation itself, both ways, at 1 and 2
+    // threads: 3D, 5 buckets of 2^14 cells, particles in random order.
+    const auto g = Grid<3>::make({40, 30, 60}, {0, 0, 0}, {1, 1, 2}, {true, false, true});
+    const std::size_t n = 50000;
+    std::mt19937_64 rng(7);
+    std::array<std::vector<real>, 3> x;
+    for (int d = 0; d < 3; ++d) {
+        std::uniform_real_distribution<double> U(g.lo[d], g.hi(d));
+        x[d].resize(n);
+        for (auto& v : x[d]) v = U(rng);
+    }
+    std::vector<real> q(n), sorted(n), back(n), via(n);
+    for (std::size_t i = 0; i < n; ++i) q[i] = real(i) + 0.25;
+    for (int threads : {1, 2}) {
+        Binning<3> b;
+        test::with_threads(threads, [&] {
+            b.compute(g, {x[0].data(), x[1].data(), x[2].data()}, n, "test", Binning<3>::Key::nearest_node);
+            b.permute_column(q.data(), sorted.data(), via.data());
+            b.permute_column(sorted.data(), back.data(), via.data(), true);
+        });
+        std::size_t in_place = 0, returned = 0;
+        for (std::size_t k = 0; k < n; ++k) {
+            in_place += sorted[k] == q[b.permutation()[k]];
+            returned += back[k] == q[k];
+        }
+        EXPECT_EQ(in_place, n) << threads;
+        EXPECT_EQ(returned, n) << threads;
+    }
+}
+
 TEST(Binning, ParticleOutsideIsNamed) {
     auto g = Grid<2>::make({8, 8}, {0, 0}, {1, 1}, {true, false});
     std::vector<real> x{0.5, 0.2, 0.3}, y{0.5, 1.25, 0.1};
