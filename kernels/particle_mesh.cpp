@@ -7,6 +7,7 @@
 #include "engine/binning.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 namespace pmf::kernels {
@@ -87,10 +88,15 @@ bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
         }
         return k;
     };
-    const std::int64_t row = D == 1 ? 2 : g.n[0];
+    const std::int64_t row = D == 1 ? 2 : 2 * std::int64_t(g.n[0]);
     std::size_t far = 0;
     for (std::size_t j = 0; j < bin_samples; ++j) {
-        const std::size_t p = j * (count - 1) / bin_samples;
+        // At the fractional parts of j·φ (golden ratio): evenly spaced samples (j·(count − 1)/256)
+        // fell on the ends of rows where count is a power of two (128³: every sample a row's last
+        // particle, its neighbour the next row's first, moved across the periodic seam), and
+        // binned the lattice in mesh order.
+        const double u = double(j) * 0.6180339887498949;
+        const std::size_t p = std::size_t((u - std::floor(u)) * double(count - 1));
         const std::int64_t step = key(p + 1) - key(p);
         far += step > row || step < -row;
     }

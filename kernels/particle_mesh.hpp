@@ -69,8 +69,9 @@ struct M2PArgs {
 ///   - at least bin_min_nodes mesh nodes a particle over the components (support^D · ncomp): below
 ///     that the random accesses cost less than the binning (one thread, shuffled 2D sets: CIC
 ///     p2m 10.9 ns in the given order, 14.4 binned; 3D CIC, 8 nodes, 28.2 and 21.9);
-///   - more than a quarter of bin_samples evenly spaced pairs of consecutive particles more than
-///     one row of cells apart (a lattice in mesh order has none, a shuffled set nearly all).
+///   - more than a quarter of bin_samples pairs of consecutive particles (at j·φ mod 1 of the
+///     set, j < bin_samples) more than two rows of cells apart (a lattice in mesh order has none
+///     but at the ends of rows, a shuffled set nearly all).
 inline constexpr std::size_t bin_min_count = 1024, bin_samples = 256;
 inline constexpr int bin_min_nodes = 8;
 template <int D>

@@ -385,6 +385,17 @@ void check_permuted_lattice(const Grid<D>& g) {
 
 } // namespace
 
+TEST(ParticleMesh, LatticeInMeshOrderIsNotBinned) {
+    // Rows whose length divides the count: samples at j·(count − 1)/256 were all a row's last
+    // particle (the M2P benchmarks' 128³ lattice was binned, m2p3/3d/mp4 9.5 → 24 ns); 64³ here.
+    for (bool periodic : {true, false}) {
+        const auto g = Grid<3>::make({64, 64, 64}, {0, 0, 0}, {1, 1, 1}, {periodic, periodic, periodic});
+        const auto c = test::make_case<3>(Layout::lattice, g, 1, 5);
+        EXPECT_FALSE(binning_pays("lambda64", 1, g, {c.x[0].data(), c.x[1].data(), c.x[2].data()}, c.count()))
+            << periodic;
+    }
+}
+
 TEST(ParticleMesh, PermutedLatticeIsBinnedBackOntoTheVectorPaths) {
     check_permuted_lattice(Grid<2>::make({64, 40}, {0, 0}, {1, 0.625}, {true, true}));
     check_permuted_lattice(Grid<3>::make({32, 16, 24}, {0, 0, 0}, {1, 0.5, 0.75}, {true, true, true}));
