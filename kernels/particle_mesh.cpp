@@ -125,6 +125,16 @@ Binned<D>& binned() {
     return b;
 }
 
+} // namespace
+
+void release_binning_scratch() {
+    binned<1>() = {};
+    binned<2>() = {};
+    binned<3>() = {};
+}
+
+namespace {
+
 template <int D>
 std::size_t run_p2m(int id, const P2MArgs<D>& a, Isa isa) {
     Scratch& s = t_scratch;

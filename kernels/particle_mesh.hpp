@@ -78,6 +78,10 @@ template <int D>
 bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
                   const std::type_identity_t<std::array<const real*, D>>& pos, std::size_t count);
 
+/// Frees what the binned calls of the calling thread keep between calls: about (D + ncomp + 1)
+/// reals and 7 32-bit integers a particle, plus one integer a cell (128³, m2p3: 170 MiB).
+void release_binning_scratch();
+
 /// Where the tuned kernels cut their W-lane batches by rows. With particles one per node (count =
 /// nodes, as remeshing leaves them, x fastest) on rows of n_x nodes that are no multiple of W (the
 /// nodes between walls: 129 in 3D), a batch of W consecutive particles spans the end of one row in

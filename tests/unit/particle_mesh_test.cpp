@@ -375,6 +375,7 @@ void check_permuted_lattice(const Grid<D>& g) {
             p2m(s, in_order.p2m_args(want.view(), 1), isa);
             EXPECT_EQ(test::max_abs_diff(got, want), 0.0);
             std::vector<std::vector<real>> v, w;
+            release_binning_scratch(); // the next binned call allocates it again
             m2p(s, c.m2p_args(got.view(), 1, v), isa);
             m2p(s, in_order.m2p_args(got.view(), 1, w), isa);
             std::size_t same = 0;
@@ -448,4 +449,17 @@ TEST(ParticleMesh, BadInputIsNamed) {
     expect_error([&] { p2m("mp5", c.p2m_args(f.view(), 1)); }, "unknown stencil 'mp5'; allowed:");
     expect_error([&] { (void)parse_isa("avx1024"); }, "unknown ISA 'avx1024'; allowed: sse2, avx2, avx512");
     expect_error([&] { p2m("mp4", c.p2m_args(f.view(), 2)); }, "mesh has 1 components, 2 requested");
+
+    // The same messages where the kernels bin the set first (2048 shuffled particles): the
+    // binning names the particle by its index in the caller's order.
+    const auto g2 = Grid<2>::make({32, 32}, {0, 0}, {1, 1}, {true, false});
+    auto big = test::make_case<2>(Layout::shuffled, g2, 1, 2);
+    MeshField<2> f2(g2, 1, 3);
+    ASSERT_TRUE(binning_pays("mp4", 1, g2, {big.x[0].data(), big.x[1].data()}, big.count()));
+    big.x[1][1042] = real(1.5);
+    expect_error([&] { p2m("mp4", big.p2m_args(f2.view(), 1)); },
+                 "pmf::p2m: particle 1042 has x[1] = 1.5 outside the non-periodic domain [0, 1]");
+    expect_error([&] { m2p("mp4", big.m2p_args(f2.view(), 1, out)); }, "pmf::m2p: particle 1042 has x[1] = 1.5");
+    big.x[0][7] = std::nan("");
+    expect_error([&] { m2p("mp4", big.m2p_args(f2.view(), 1, out)); }, "pmf::m2p: particle 7 has x[0] = nan");
 }
