@@ -1,6 +1,7 @@
 """./pmflow profile: kernel and full-step scaling at 1 and 2 threads.
 
-Runs the tuned (simd) lattice kernel benchmarks and the full VIC steps (step/vic/2d/1024,
+Runs the tuned (simd) kernel benchmarks on the lattice sets (and the shuffled P2M, M2P3 and sort)
+and the full VIC steps (step/vic/2d/1024,
 step/vic/3d/128) at 1 and 2 OpenMP threads (3 repetitions, medians) and writes profiles/results/<host>-<date>.md with ns/particle, speedup and parallel efficiency, and
 a PNG chart beside it. Timings on a shared machine are noisy: compare the two columns of one run.
 """
@@ -18,7 +19,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-DEFAULT_FILTER = r"^(p2m|m2p|m2p3|remesh|remesh_split|sort)/(2d|3d)/(mp4|lambda42|cells)/simd/lattice/"
+# Lattice sets, and the shuffled P2M / M2P3 that the kernels bin themselves (kernels::binning_pays)
+# and the shuffled sort.
+DEFAULT_FILTER = (r"^((p2m|m2p|m2p3|remesh|remesh_split|sort)/(2d|3d)/(mp4|lambda42|cells)/simd/lattice/"
+                  r"|(p2m|m2p3)/(2d|3d)/mp4/simd/shuffled/|sort/(2d|3d)/cells/simd/shuffled/)")
 # Full driver steps: their counter is ns per particle per step (all phases, glue included).
 STEP_FILTER = r"^step/vic/"
 
@@ -71,7 +75,8 @@ def main():
     lines = [f"# Kernel scaling profile — {host}, {date}", "",
              f"Command: `./pmflow profile` (git {ctx.get('pmf_git_revision', '?')}, ISA {ctx.get('pmf_isa', '?')}, "
              f"{ctx.get('pmf_precision', '?')}, {ctx.get('num_cpus', '?')} CPUs, {ctx.get('mhz_per_cpu', '?')} MHz as the OS reports it). "
-             f"Medians of {args.repetitions} repetitions; lattice particle sets (2D 1024², 3D 128³). "
+             f"Medians of {args.repetitions} repetitions; lattice particle sets (2D 1024², 3D 128³), and `…/shuffled` "
+             "the same particles in random order, which the kernels bin first. "
              "Kernels in ns per particle; `step/…` rows are whole VIC steps in ns per particle per step.", "",
              "| benchmark | " + " | ".join(f"ns/particle {t}T" for t in args.threads) +
              f" | speedup {tn}T/{t0}T | parallel efficiency |",
