@@ -114,15 +114,27 @@ struct Binned {
     std::size_t stride = 0;
 
     real* column(int k) { return columns.data() + std::size_t(k) * stride; }
-    void fit(std::size_t count, int ncolumns) {
-        stride = (count + 7) / 8 * 8; // 64-byte aligned columns
-        if (stride * std::size_t(ncolumns) > columns.size()) columns.reset(stride * std::size_t(ncolumns));
-    }
 };
 template <int D>
 Binned<D>& binned() {
     thread_local Binned<D> b;
     return b;
+}
+
+/// The calling thread's Binned, with the call's particles binned by nearest node (a particle
+/// outside is an error from `where`) and their positions sorted into columns 0 … D − 1; columns
+/// D … D + extra − 1 are free and column D + extra is the way through (Binning::permute_column).
+template <int D>
+Binned<D>& bin_positions(const Grid<D>& g, const std::type_identity_t<std::array<const real*, D>>& pos, std::size_t count, int extra,
+                         std::string_view where) {
+    Binned<D>& s = binned<D>();
+    s.bin.compute(g, pos, count, where, Binning<D>::Key::nearest_node);
+    constexpr std::size_t line = 64 / sizeof(real);
+    s.stride = (count + line - 1) / line * line;
+    const std::size_t need = s.stride * std::size_t(D + extra + 1);
+    if (need > s.columns.size()) s.columns.reset(need);
+    for (int d = 0; d < D; ++d) s.bin.permute_column(pos[d], s.column(d), s.column(D + extra));
+    return s;
 }
 
 } // namespace
@@ -153,14 +165,12 @@ void p2m(std::string_view stencil, const P2MArgs<D>& a, Isa isa) {
     std::size_t bad = no_particle;
     if (a.tiles.empty() && a.bin_unordered && binning_pays(stencil, a.ncomp, a.grid, a.pos, a.count)) {
         // Sorted copies of positions and values, deposited in the binning's tiles.
-        Binned<D>& s = binned<D>();
-        s.bin.compute(a.grid, a.pos, a.count, "p2m", Binning<D>::Key::nearest_node); // names a particle outside
-        s.fit(a.count, D + a.ncomp + 1);
+        Binned<D>& s = bin_positions(a.grid, a.pos, a.count, a.ncomp, "p2m");
         P2MArgs<D> b = a;
-        real* const via = s.column(D + a.ncomp);
-        for (int k = 0; k < D + a.ncomp; ++k) {
-            s.bin.permute_column(k < D ? a.pos[k] : a.values[k - D], s.column(k), via);
-            (k < D ? b.pos[k] : b.values[k - D]) = s.column(k);
+        for (int d = 0; d < D; ++d) b.pos[d] = s.column(d);
+        for (int c = 0; c < a.ncomp; ++c) {
+            s.bin.permute_column(a.values[c], s.column(D + c), s.column(D + a.ncomp));
+            b.values[c] = s.column(D + c);
         }
         b.tiles = s.bin.tiles();
         bad = run_p2m(id, b, isa);
@@ -184,20 +194,14 @@ void m2p(std::string_view stencil, const M2PArgs<D>& a, Isa isa) {
     std::size_t bad = no_particle;
     if (a.bin_unordered && binning_pays(stencil, a.ncomp, a.grid, a.pos, a.count)) {
         // Sorted copies of the positions, results in sorted order, scattered back.
-        Binned<D>& s = binned<D>();
-        s.bin.compute(a.grid, a.pos, a.count, "m2p", Binning<D>::Key::nearest_node);
-        s.fit(a.count, D + a.ncomp + 1);
+        Binned<D>& s = bin_positions(a.grid, a.pos, a.count, a.ncomp, "m2p");
         M2PArgs<D> b = a;
-        real* const via = s.column(D + a.ncomp);
-        for (int d = 0; d < D; ++d) {
-            s.bin.permute_column(a.pos[d], s.column(d), via);
-            b.pos[d] = s.column(d);
-        }
+        for (int d = 0; d < D; ++d) b.pos[d] = s.column(d);
         for (int c = 0; c < a.ncomp; ++c) b.out[c] = s.column(D + c);
         bad = run(b);
         if (bad != no_particle) bad = s.bin.permutation()[bad];
         else
-            for (int c = 0; c < a.ncomp; ++c) s.bin.permute_column(b.out[c], a.out[c], via, true);
+            for (int c = 0; c < a.ncomp; ++c) s.bin.permute_column(b.out[c], a.out[c], s.column(D + a.ncomp), true);
     } else {
         bad = run(a);
     }
