@@ -30,7 +30,8 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     m_bucket_pos.resize(count);
     m_from_bucket.resize(count);
     m_cell_start.resize(ncells + 1);
-    m_counts.assign(std::size_t(nt) * nbuckets, 0);
+    const std::size_t row = (nbuckets + 15) / 16 * 16; // each thread's counts on their own cache lines
+    m_counts.assign(std::size_t(nt) * row, 0);
 
     std::array<double, D> lo, inv_h, hi_ok;
     std::array<std::uint32_t, D> mult;
@@ -39,20 +40,21 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     const double shift = by == Key::nearest_node ? 0.5 : 0.0;
     for (int d = 0; d < D; ++d) {
         past_end[d] = by == Key::nearest_node && grid.periodic[d] ? 0 : grid.n[d] - 1;
-        lo[d] = grid.lo[d];
+        lo[d] = double(real(grid.lo[d])); // the domain as the kernels check it, in `real`
         inv_h[d] = 1.0 / grid.h[d];
-        hi_ok[d] = grid.hi(d);
+        hi_ok[d] = double(real(grid.hi(d)));
         mult[d] = m;
         m *= std::uint32_t(grid.n[d]);
     }
     constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
     std::vector<std::size_t> bad(nt, none);
 
+    // nt chunks of the particles, whatever team the runtime gives (a call inside a parallel
+    // region runs on one thread: each thread of the team takes every team-size-th chunk).
 #pragma omp parallel num_threads(nt)
-    {
-        const int t = omp_get_thread_num();
+    for (int t = omp_get_thread_num(); t < nt; t += omp_get_num_threads()) {
         const std::size_t b = count * t / nt, e = count * (t + 1) / nt;
-        std::uint32_t* cnt = m_counts.data() + std::size_t(t) * nbuckets;
+        std::uint32_t* cnt = m_counts.data() + std::size_t(t) * row;
         for (std::size_t i = b; i < e; ++i) {
             std::uint32_t key = 0;
             bool ok = true;
@@ -89,7 +91,7 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     for (std::size_t k = 0; k < nbuckets; ++k) {
         m_bucket_start[k] = run;
         for (int u = 0; u < nt; ++u) {
-            std::uint32_t& c = m_counts[std::size_t(u) * nbuckets + k];
+            std::uint32_t& c = m_counts[std::size_t(u) * row + k];
             const std::uint32_t n = c;
             c = run;
             run += n;
@@ -98,10 +100,9 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     m_bucket_start[nbuckets] = run;
 
 #pragma omp parallel num_threads(nt)
-    {
-        const int t = omp_get_thread_num();
+    for (int t = omp_get_thread_num(); t < nt; t += omp_get_num_threads()) {
         const std::size_t b = count * t / nt, e = count * (t + 1) / nt;
-        std::uint32_t* off = m_counts.data() + std::size_t(t) * nbuckets;
+        std::uint32_t* off = m_counts.data() + std::size_t(t) * row;
         for (std::size_t i = b; i < e; ++i) {
             const std::uint32_t key = m_key[i], at = off[key / bucket_cells]++;
             m_bucket_key[at] = key;

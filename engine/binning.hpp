@@ -44,9 +44,9 @@ class Binning {
     /// to[k] = from[permutation()[k]] (a column into sorted order), or with `back` from[k] into
     /// to[permutation()[k]] (sorted order back into the particles'), through `via` (count reals):
     /// first into the buckets' order (the particles read in order, one stream of writes per
-    /// bucket), then inside each bucket's range (in L2). Straight through the permutation, each
-    /// element is a random access to the whole column (p2m/3d/mp4/simd/shuffled: 4 columns 6.6 of
-    /// its 21.4 ns).
+    /// bucket), then inside each bucket's range. Straight through the permutation, each element
+    /// is a random access to the whole column (p2m/3d/mp4/simd/shuffled, 4 columns: 24.7–24.8 ns
+    /// that way, 22.7–22.8 this way, same run).
     void permute_column(const real* from, real* to, real* via, bool back = false) const;
 
     /// Sorts and permutes a particle set in place; returns the tiles of the new order.

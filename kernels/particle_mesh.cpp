@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace pmf::kernels {
@@ -73,7 +74,8 @@ template <int D>
 template <int D>
 bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
                   const std::type_identity_t<std::array<const real*, D>>& pos, std::size_t count) {
-    if (count < bin_min_count || g.nodes() > 8 * count) return false;
+    constexpr std::size_t most = std::numeric_limits<std::uint32_t>::max() - 1; // Binning's indices
+    if (count < bin_min_count || g.nodes() > 8 * count || count > most || g.nodes() > most) return false;
     const int support = dispatch_stencil(stencil, []<class S>() { return S::support; }, "binning_pays");
     int nodes = ncomp;
     for (int d = 0; d < D; ++d) nodes *= support;
@@ -88,7 +90,9 @@ bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
         }
         return k;
     };
-    const std::int64_t row = D == 1 ? 2 : 2 * std::int64_t(g.n[0]);
+    // Near: a step of −4 … 4 + 2 · (cells a particle) cells, what a lattice moved by up to two
+    // cells and a sorted set make; a row (y fastest) or the rest of the domain away is far.
+    const std::int64_t ahead = 4 + 2 * std::int64_t((g.nodes() + count - 1) / count);
     std::size_t far = 0;
     for (std::size_t j = 0; j < bin_samples; ++j) {
         // At the fractional parts of j·φ (golden ratio): evenly spaced samples (j·(count − 1)/256)
@@ -98,7 +102,7 @@ bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
         const double u = double(j) * 0.6180339887498949;
         const std::size_t p = std::size_t((u - std::floor(u)) * double(count - 1));
         const std::int64_t step = key(p + 1) - key(p);
-        far += step > row || step < -row;
+        far += step > ahead || step < -4;
     }
     return 4 * far > bin_samples;
 }

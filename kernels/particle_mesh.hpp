@@ -60,7 +60,8 @@ struct M2PArgs {
 /// stencil row a random access to the mesh; sorted by nearest node, a permuted lattice is a
 /// lattice again and the P2M runs in tiles on the threads. The kernels then sort (pmf::Binning,
 /// Key::nearest_node), gather
-/// the positions and values into scratch kept by the calling thread ((D + ncomp) reals a particle),
+/// the positions and values into scratch kept by the calling thread ((D + ncomp + 1) reals a
+/// particle),
 /// run on the sorted copy and (M2P) scatter the results back: the values are those of the sorted
 /// set, which the comparisons with the reference see as any other order. The test depends on the
 /// call only, not on the threads (the same particles are binned or not on any thread count):
@@ -70,8 +71,10 @@ struct M2PArgs {
 ///     that the random accesses cost less than the binning (one thread, shuffled 2D sets: CIC
 ///     p2m 10.9 ns in the given order, 14.4 binned; 3D CIC, 8 nodes, 28.2 and 21.9);
 ///   - more than a quarter of bin_samples pairs of consecutive particles (at j·φ mod 1 of the
-///     set, j < bin_samples) more than two rows of cells apart (a lattice in mesh order has none
-///     but at the ends of rows, a shuffled set nearly all).
+///     set, j < bin_samples) far apart: their cell indices (x fastest) step back by more than 4
+///     or ahead by more than 4 + 2 · (cells a particle). A lattice in mesh order, moved by up
+///     to 2 cells, has few such pairs (at the ends of rows and where the moves cross cells);
+///     a shuffled set, or one in y-fastest order, nearly only such pairs.
 inline constexpr std::size_t bin_min_count = 1024, bin_samples = 256;
 inline constexpr int bin_min_nodes = 8;
 template <int D>
@@ -79,7 +82,7 @@ bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
                   const std::type_identity_t<std::array<const real*, D>>& pos, std::size_t count);
 
 /// Frees what the binned calls of the calling thread keep between calls: about (D + ncomp + 1)
-/// reals and 7 32-bit integers a particle, plus one integer a cell (128³, m2p3: 170 MiB).
+/// reals and 6 32-bit integers a particle, plus one integer a cell (128³, m2p3: 168 MiB).
 void release_binning_scratch();
 
 /// Where the tuned kernels cut their W-lane batches by rows. With particles one per node (count =

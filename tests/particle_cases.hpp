@@ -144,4 +144,20 @@ ParticleCase<D> make_case(Layout layout, const Grid<D>& g, int ncomp, unsigned s
     return c;
 }
 
+/// The case's particles in random order, without tiles.
+template <int D>
+ParticleCase<D> shuffled_copy(const ParticleCase<D>& c, unsigned seed) {
+    std::vector<std::size_t> order(c.count());
+    for (std::size_t p = 0; p < order.size(); ++p) order[p] = p;
+    std::mt19937_64 rng(seed);
+    std::shuffle(order.begin(), order.end(), rng);
+    ParticleCase<D> s = c;
+    for (std::size_t p = 0; p < c.count(); ++p) {
+        for (int d = 0; d < D; ++d) s.x[d][p] = c.x[d][order[p]];
+        for (std::size_t k = 0; k < c.q.size(); ++k) s.q[k][p] = c.q[k][order[p]];
+    }
+    s.tiles.clear();
+    return s;
+}
+
 } // namespace pmf::test

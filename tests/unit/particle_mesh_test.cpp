@@ -8,8 +8,11 @@
 
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 
 using namespace pmf;
 using namespace pmf::kernels;
@@ -100,6 +103,18 @@ void compare_all() {
                 }
         }
     }
+    // The on-face set (particles on nodes, faces and at hi) in random order, without tiles:
+    // binned where it has enough particles (1D, 3D here).
+    const auto c = test::shuffled_copy(test::make_case<D>(Layout::faces, g, 2, 21), 4);
+    std::array<const real*, D> x;
+    for (int d = 0; d < D; ++d) x[d] = c.x[d].data();
+    EXPECT_EQ(binning_pays("mp4", 2, g, x, c.count()), c.count() >= bin_min_count);
+    for (Isa isa : available_isas())
+        for (auto s : stencil_names) {
+            SCOPED_TRACE(std::string(s) + " faces shuffled " + std::string(to_string(isa)) + " D=" + std::to_string(D));
+            EXPECT_LE(p2m_relative_error<D>(s, c, 2, isa), 1e-12); // as above
+            EXPECT_LE(m2p_relative_error<D>(s, c, 2, isa), 1e-12);
+        }
 }
 
 } // namespace
@@ -355,7 +370,9 @@ void check_permuted_lattice(const Grid<D>& g) {
     for (int d = 0; d < D; ++d) x[d] = c.x[d].data();
     for (Isa isa : available_isas())
         for (auto s : {"cic", "mp4", "lambda42"}) {
-            if (!binning_pays(s, 1, g, x, c.count())) continue; // 2D CIC: 4 nodes a particle
+            const bool pays = binning_pays(s, 1, g, x, c.count());
+            EXPECT_EQ(pays, !(D == 2 && std::string_view(s) == "cic")) << s; // 2D CIC: 4 nodes a particle
+            if (!pays) continue;
             const auto binned = one_by_one<D>(s, c, isa);
             const auto lattice = one_by_one<D>(s, in_order, isa);
             if (std::getenv("PMF_PATHS"))
@@ -394,6 +411,39 @@ TEST(ParticleMesh, LatticeInMeshOrderIsNotBinned) {
         const auto c = test::make_case<3>(Layout::lattice, g, 1, 5);
         EXPECT_FALSE(binning_pays("lambda64", 1, g, {c.x[0].data(), c.x[1].data(), c.x[2].data()}, c.count()))
             << periodic;
+        // The same lattice with y fastest: every step a row (64 cells), all batches scalar.
+        auto t = c;
+        std::size_t p = 0;
+        for (int k = 0; k < 64; ++k)
+            for (int i = 0; i < 64; ++i)
+                for (int j = 0; j < 64; ++j, ++p)
+                    for (int d = 0; d < 3; ++d) t.x[d][p] = c.x[d][std::size_t(i) + 64 * (std::size_t(j) + 64 * k)];
+        EXPECT_TRUE(binning_pays("mp4", 1, g, {t.x[0].data(), t.x[1].data(), t.x[2].data()}, t.count())) << periodic;
+    }
+}
+
+TEST(ParticleMesh, BinnedCallInsideAParallelRegion) {
+    // Each thread of an enclosing team makes its own binned call (its own scratch; the kernels'
+    // regions then run on one thread): the fields are bitwise those of the call made outside.
+    const auto g = Grid<3>::make({24, 20, 34}, {0, 0, 0}, {1, 1, 2}, {true, true, false});
+    const auto c = test::make_case<3>(Layout::shuffled, g, 2, 8);
+    MeshField<3> want(g, 2, ghosts);
+    test::with_threads(2, [&] { p2m("mp4", c.p2m_args(want.view(), 2)); });
+    std::vector<MeshField<3>> got(2, MeshField<3>(g, 2, ghosts));
+    std::vector<std::vector<std::vector<real>>> v(2);
+    test::with_threads(2, [&] {
+#pragma omp parallel num_threads(2)
+        {
+            const int t = omp_get_thread_num();
+            p2m("mp4", c.p2m_args(got[t].view(), 2));
+            m2p("mp4", c.m2p_args(want.view(), 2, v[t]));
+        }
+    });
+    std::vector<std::vector<real>> w;
+    m2p("mp4", c.m2p_args(want.view(), 2, w));
+    for (int t = 0; t < 2; ++t) {
+        EXPECT_TRUE(test::bitwise_equal(got[t], want)) << t;
+        for (int k = 0; k < 2; ++k) EXPECT_EQ(0, std::memcmp(v[t][k].data(), w[k].data(), w[k].size() * sizeof(real))) << t;
     }
 }
 

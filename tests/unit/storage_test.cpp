@@ -231,7 +231,7 @@ void check_binning(int threads, std::size_t n, const Grid<D>& g, typename Binnin
         std::uniform_real_distribution<double> U(g.lo[d], g.hi(d));
         x[d].resize(n);
         for (auto& v : x[d]) v = U(rng);
-        x[d][0] = g.hi(d); // the upper boundary itself is inside
+        if (n) x[d][0] = g.hi(d); // the upper boundary itself is inside
         p[d] = x[d].data();
     }
     Binning<D> b;
@@ -267,7 +267,10 @@ void check_binning(int threads, std::size_t n, const Grid<D>& g, typename Binnin
 } // namespace
 
 TEST(Binning, StableSortByCellAtOneAndTwoThreads) {
-    for (int threads : {1, 2}) {
+    for (int threads : {1, 2, 3, 7}) { // 3 and 7: chunks that do not split evenly
+        check_binning<2>(threads, 0, Grid<2>::make({40, 37}, {-1, 0}, {1, 2}, {true, false}));
+        check_binning<3>(threads, 2, Grid<3>::make({40, 30, 50}, {0, 0, 0}, {1, 1, 1}, {false, true, true}),
+                         Binning<3>::Key::nearest_node); // fewer particles than threads
         check_binning<1>(threads, 5000, Grid<1>::make({4100}, {0}, {1}, {true}));
         check_binning<2>(threads, 20000, Grid<2>::make({40, 37}, {-1, 0}, {1, 2}, {true, false}));
         check_binning<3>(threads, 20000, Grid<3>::make({12, 10, 40}, {0, 0, 0}, {1, 1, 3}, {true, true, false}));
