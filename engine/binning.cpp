@@ -20,8 +20,9 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     // Two stable counting sorts: by bucket (bucket_cells consecutive cells), then, bucket by
     // bucket, by cell. Each pass writes to few places at a time: the first to one stream per
     // bucket, the second inside its bucket's range, with a histogram of bucket_cells counters in
-    // L2 (one sort over all cells, with a histogram per thread of every cell, took 2/3 of
-    // p2m/3d/cic/simd/shuffled's 37.6 ns, its counters and writes random over 8 MiB each).
+    // L2 (one sort over all cells, with a histogram per thread of every cell, took a third of
+    // the 37.6 ns of p2m/3d/cic/simd/shuffled binned, its counters and writes random over 8 MiB
+    // each; in the sort benchmark, same run: sort/3d/cells/simd/shuffled 25.4–26.7 → 21.5–21.8).
     const std::size_t nbuckets = (ncells + bucket_cells - 1) / bucket_cells;
     m_key.resize(count);
     m_perm.resize(count);
