@@ -14,17 +14,17 @@
 
 namespace pmf::bench {
 
-inline bool smoke() {
-    const char* s = std::getenv("PMF_BENCH_SMOKE");
+/// An environment switch: set, non-empty and not "0".
+inline bool env_flag(const char* name) {
+    const char* s = std::getenv(name);
     return s && *s && std::string(s) != "0";
 }
 
+inline bool smoke() { return env_flag("PMF_BENCH_SMOKE"); }
+
 /// PMF_BENCH_UNBINNED=1: the tuned P2M / M2P take untiled particles in their own order
 /// (P2MArgs / M2PArgs::bin_unordered = false), to compare with the binning they do by default.
-inline bool unbinned() {
-    const char* s = std::getenv("PMF_BENCH_UNBINNED");
-    return s && *s && std::string(s) != "0";
-}
+inline bool unbinned() { return env_flag("PMF_BENCH_UNBINNED"); }
 
 /// Records what produced the numbers in the JSON "context" block.
 inline void add_provenance() {

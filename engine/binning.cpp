@@ -20,9 +20,10 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     // Two stable counting sorts: by bucket (bucket_cells consecutive cells), then, bucket by
     // bucket, by cell. Each pass writes to few places at a time: the first to one stream per
     // bucket, the second inside its bucket's range, with a histogram of bucket_cells counters in
-    // L2 (one sort over all cells, with a histogram per thread of every cell, took a third of
-    // the 37.6 ns of p2m/3d/cic/simd/shuffled binned, its counters and writes random over 8 MiB
-    // each; in the sort benchmark, same run: sort/3d/cells/simd/shuffled 25.4–26.7 → 21.5–21.8).
+    // L2. One sort over all cells, with a histogram per thread of every cell, had its counters
+    // and writes random over 8 MiB each: sort/3d/cells/simd/shuffled 25.4–26.7 → 21.5–21.8 ns
+    // (bench/ab_compare.sh '^sort/' with bench_kernels built at 3b20b12 and at e77a7f3, minima
+    // of 3, both orders; the lattice sets +3 to +4 %).
     const std::size_t nbuckets = (ncells + bucket_cells - 1) / bucket_cells;
     m_key.resize(count);
     m_perm.resize(count);
@@ -33,6 +34,7 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     m_cell_start.resize(ncells + 1);
     const std::size_t row = (nbuckets + 15) / 16 * 16; // each thread's counts on their own cache lines
     m_counts.assign(std::size_t(nt) * row, 0);
+    m_local.resize(std::size_t(nt) * bucket_cells);
 
     std::array<double, D> lo, inv_h, hi_ok;
     std::array<std::uint32_t, D> mult;
@@ -62,9 +64,7 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
             for (int d = 0; d < D; ++d) {
                 const double x = pos[d][i];
                 ok = ok && x >= lo[d] && x <= hi_ok[d]; // NaN fails too
-                // floor by truncation where s ≥ 0; NaN and s < 0 to cell 0 without a cast of them
-                const double s = (x - lo[d]) * inv_h[d] + shift;
-                const int c = s >= 0 ? (s < grid.n[d] ? int(s) : past_end[d]) : 0;
+                const int c = axis_cell((x - lo[d]) * inv_h[d] + shift, grid.n[d], past_end[d]);
                 key += std::uint32_t(c) * mult[d];
             }
             if (!ok) {
@@ -116,13 +116,13 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     // scan into cell_start, and the stable scatter into the bucket's range of the permutation.
 #pragma omp parallel num_threads(nt)
     {
-        std::vector<std::uint32_t> local(bucket_cells);
+        std::uint32_t* const local = m_local.data() + std::size_t(omp_get_thread_num()) * bucket_cells;
 #pragma omp for schedule(dynamic, 1)
         for (std::ptrdiff_t k = 0; k < std::ptrdiff_t(nbuckets); ++k) {
             const std::uint32_t first = std::uint32_t(k) * std::uint32_t(bucket_cells);
             const std::uint32_t cells = std::uint32_t(std::min(bucket_cells, ncells - first));
             const std::uint32_t b = m_bucket_start[k], e = m_bucket_start[k + 1];
-            std::fill_n(local.begin(), cells, 0u);
+            std::fill_n(local, cells, 0u);
             for (std::uint32_t i = b; i < e; ++i) ++local[m_bucket_key[i] - first];
             std::uint32_t at = b;
             for (std::uint32_t c = 0; c < cells; ++c) {

@@ -19,6 +19,11 @@
 
 namespace pmf {
 
+/// The cell (or node) along one axis of s = (x − lo)/h (+ ½ by nearest node) on n of them:
+/// floor(s) by truncation for 0 ≤ s < n, `past_end` for s ≥ n, and 0 for s < 0 and NaN (no cast
+/// of them).
+inline int axis_cell(double s, int n, int past_end) { return s >= 0 ? (s < n ? int(s) : past_end) : 0; }
+
 template <int D>
 class Binning {
   public:
@@ -46,7 +51,7 @@ class Binning {
     /// first into the buckets' order (the particles read in order, one stream of writes per
     /// bucket), then inside each bucket's range. Straight through the permutation, each element
     /// is a random access to the whole column (p2m/3d/mp4/simd/shuffled, 4 columns: 24.7–24.8 ns
-    /// that way, 22.7–22.8 this way, same run).
+    /// that way, 22.7–22.8 this way; README, "Shuffled sets", has the A/B).
     void permute_column(const real* from, real* to, real* via, bool back = false) const;
 
     /// Sorts and permutes a particle set in place; returns the tiles of the new order.
@@ -62,6 +67,7 @@ class Binning {
   private:
     static constexpr std::size_t bucket_cells = std::size_t(1) << 14; ///< cells a bucket (64 KiB of counts)
     std::vector<std::uint32_t> m_key, m_perm, m_counts, m_cell_start, m_bucket_start, m_bucket_key, m_bucket_index;
+    std::vector<std::uint32_t> m_local;       ///< per thread: a bucket's counts per cell
     std::vector<std::uint32_t> m_bucket_pos;  ///< particle i's place in the buckets' order
     std::vector<std::uint32_t> m_from_bucket; ///< sorted particle k's place in the buckets' order
     std::vector<TileRange> m_tiles;

@@ -80,12 +80,11 @@ bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
     int nodes = ncomp;
     for (int d = 0; d < D; ++d) nodes *= support;
     if (nodes < bin_min_nodes) return false;
-    // Cell index (x fastest) as Binning computes it; anything outside counts as cell 0 here.
+    // Cell index (x fastest) as Binning computes it (Key::cell); outside the domain: clamped.
     const auto key = [&](std::size_t p) {
         std::int64_t k = 0, m = 1;
         for (int d = 0; d < D; ++d) {
-            const double t = (double(pos[d][p]) - g.lo[d]) / g.h[d];
-            k += (t >= 0 ? (t < g.n[d] ? std::int64_t(t) : g.n[d] - 1) : 0) * m;
+            k += axis_cell((double(pos[d][p]) - g.lo[d]) / g.h[d], g.n[d], g.n[d] - 1) * m;
             m *= g.n[d];
         }
         return k;

@@ -59,17 +59,18 @@ struct M2PArgs {
 /// M2PArgs::bin_unordered). Particles in random order make every batch a scalar one and every
 /// stencil row a random access to the mesh; sorted by nearest node, a permuted lattice is a
 /// lattice again and the P2M runs in tiles on the threads. The kernels then sort (pmf::Binning,
-/// Key::nearest_node), gather
-/// the positions and values into scratch kept by the calling thread ((D + ncomp + 1) reals a
-/// particle),
-/// run on the sorted copy and (M2P) scatter the results back: the values are those of the sorted
+/// Key::nearest_node), gather the positions and values into scratch kept by the calling thread
+/// ((D + ncomp + 1) reals a particle), run on the sorted copy and (M2P) scatter the results
+/// back: the values are those of the sorted
 /// set, which the comparisons with the reference see as any other order. The test depends on the
 /// call only, not on the threads (the same particles are binned or not on any thread count):
 ///   - at least bin_min_count particles, and no more than 8 cells a particle (the binning's cost
 ///     grows with the cells);
 ///   - at least bin_min_nodes mesh nodes a particle over the components (support^D · ncomp): below
-///     that the random accesses cost less than the binning (one thread, shuffled 2D sets: CIC
-///     p2m 10.9 ns in the given order, 14.4 binned; 3D CIC, 8 nodes, 28.2 and 21.9);
+///     that the random accesses cost less than the binning. One thread, medians of 3, shuffled
+///     2D CIC at git 38c9984 built with bin_min_nodes = 4: p2m 10.6 ns in the given order, 14.4
+///     binned; m2p 9.0 and 13.4 (`--benchmark_filter='^(p2m|m2p)/2d/cic/simd/shuffled'`, with
+///     PMF_BENCH_UNBINNED=1 for the given order). 3D CIC, 8 nodes: p2m 26.4 and 19.6 (README);
 ///   - more than a quarter of bin_samples pairs of consecutive particles (at j·φ mod 1 of the
 ///     set, j < bin_samples) far apart: their cell indices (x fastest) step back by more than 4
 ///     or ahead by more than 4 + 2 · (cells a particle). A lattice in mesh order, moved by up

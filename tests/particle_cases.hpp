@@ -9,6 +9,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace pmf::test {
@@ -144,9 +145,10 @@ ParticleCase<D> make_case(Layout layout, const Grid<D>& g, int ncomp, unsigned s
     return c;
 }
 
-/// The case's particles in random order, without tiles.
+/// The case's particles in random order, without tiles: particle p of the copy is particle
+/// order[p] of c.
 template <int D>
-ParticleCase<D> shuffled_copy(const ParticleCase<D>& c, unsigned seed) {
+ParticleCase<D> shuffled_copy(const ParticleCase<D>& c, unsigned seed, std::vector<std::size_t>* order_out = nullptr) {
     std::vector<std::size_t> order(c.count());
     for (std::size_t p = 0; p < order.size(); ++p) order[p] = p;
     std::mt19937_64 rng(seed);
@@ -157,6 +159,7 @@ ParticleCase<D> shuffled_copy(const ParticleCase<D>& c, unsigned seed) {
         for (std::size_t k = 0; k < c.q.size(); ++k) s.q[k][p] = c.q[k][order[p]];
     }
     s.tiles.clear();
+    if (order_out) *order_out = std::move(order);
     return s;
 }
 

@@ -356,16 +356,9 @@ namespace {
 /// then take nearly all of it on their vector paths, as the lattice in mesh order.
 template <int D>
 void check_permuted_lattice(const Grid<D>& g) {
-    auto c = test::make_case<D>(Layout::lattice, g, 1, 5);
-    const auto in_order = c;
-    std::vector<std::uint32_t> order(c.count());
-    for (std::uint32_t p = 0; p < order.size(); ++p) order[p] = p;
-    std::mt19937_64 rng(3);
-    std::shuffle(order.begin(), order.end(), rng);
-    for (int d = 0; d < D; ++d)
-        for (std::size_t p = 0; p < c.count(); ++p) c.x[d][p] = in_order.x[d][order[p]];
-    for (std::size_t p = 0; p < c.count(); ++p) c.q[0][p] = in_order.q[0][order[p]];
-    c.tiles.clear();
+    const auto in_order = test::make_case<D>(Layout::lattice, g, 1, 5);
+    std::vector<std::size_t> order;
+    const auto c = test::shuffled_copy(in_order, 3, &order);
     std::array<const real*, D> x;
     for (int d = 0; d < D; ++d) x[d] = c.x[d].data();
     for (Isa isa : available_isas())
