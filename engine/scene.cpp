@@ -326,7 +326,9 @@ Scene Scene::parse(std::string_view text, const std::string& name, const std::ve
         }
     }
     // File paths: relative to the scene file's directory, else to the working directory; stored
-    // absolute so the resolved scene (and a restart from it) finds the same file.
+    // absolute so the resolved scene (and a restart from it) finds the same file. A file in
+    // neither place is stored as the path beside the scene, so that the driver's "cannot open"
+    // names where the scene says it is, not a path under whatever directory the run started in.
     for (const auto& k : schema->keys()) {
         if (!k.is_file) continue;
         const toml::node* n = I.node(k.path);
@@ -335,8 +337,8 @@ Scene Scene::parse(std::string_view text, const std::string& name, const std::ve
         if (given.empty() || given.is_absolute()) continue;
         const std::filesystem::path beside = std::filesystem::path(name).parent_path() / given;
         std::error_code ec;
-        const auto resolved = std::filesystem::exists(beside, ec) ? std::filesystem::weakly_canonical(beside, ec)
-                                                                   : std::filesystem::absolute(given, ec);
+        const bool here = !std::filesystem::exists(beside, ec) && std::filesystem::exists(given, ec);
+        const auto resolved = here ? std::filesystem::absolute(given, ec) : std::filesystem::weakly_canonical(beside, ec);
         insert_value(I.table, k.path, resolved.string());
     }
     // Required keys, then defaults.

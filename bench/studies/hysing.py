@@ -36,7 +36,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import ROOT, read_csv, run  # noqa: E402
 
-REF = os.path.join(os.path.dirname(ROOT), "shared", "reference", "hysing_case1_moonmd.txt")
+REF = os.path.join(ROOT, "drivers", "scenes", "reference", "hysing_case1_moonmd.txt")
 # The comparison: a quadtree VOF code, case 1 at h = 1/128 on one core of this machine,
 # its values given to four digits (± 0.00005: ± 0.021 % of v_c, ± 0.005 % of y_c).
 VOF = {"max_rise_velocity": 0.2418, "yc_final": 1.0809, "wall_s": 40.0}

@@ -33,7 +33,7 @@ def main():
                           [f"mesh.cells=[{n},{n},{n}]", f"time.end={a.end}", "output.fields_interval=0",
                            "output.pictures=[]", "output.checkpoint_every=0"], run_dir, a.threads)
     d = c.read_csv(os.path.join(run_dir, "diagnostics.csv"))
-    ref = np.loadtxt(os.path.join(c.ROOT, "..", "shared", "reference", "tgv_re1600_spectral512.dat"))
+    ref = np.loadtxt(os.path.join(c.ROOT, "drivers", "scenes", "reference", "tgv_re1600_spectral512.dat"))
     t, E, diss, Z = np.array(d["time"]), np.array(d["energy"]), np.array(d["dissipation"]), np.array(d["two_nu_enstrophy"])
     Eref = np.interp(t, ref[:, 0], ref[:, 1])
     mask = t <= 8

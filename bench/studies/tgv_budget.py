@@ -2,7 +2,7 @@
 
 For each run directory (from `./pmflow run drivers/scenes/taylor_green_3d.toml --out DIR --set …`)
 prints, from its diagnostics.csv and summary.json:
-  E error      (E − E_ref)/E_ref at t = 1 … 10 against ../shared/reference/tgv_re1600_spectral512.dat
+  E error      (E − E_ref)/E_ref at t = 1 … 10 against drivers/scenes/reference/tgv_re1600_spectral512.dat
   loss ratio   (E(0) − E(t)) / ∫₀ᵗ 2νZ dt (trapezoid): 1 for a scheme without numerical dissipation,
                < 1 where the scheme injects energy
   rise         max over steps of (E − running minimum of E)/running minimum: > 0 where energy is gained
@@ -25,7 +25,7 @@ def main():
     ap.add_argument("--build", required=True)
     ap.add_argument("--runs", nargs="+", required=True)
     a = ap.parse_args()
-    ref = np.loadtxt(os.path.join(c.ROOT, "..", "shared", "reference", "tgv_re1600_spectral512.dat"))
+    ref = np.loadtxt(os.path.join(c.ROOT, "drivers", "scenes", "reference", "tgv_re1600_spectral512.dat"))
     for run in a.runs:
         d = c.read_csv(os.path.join(run, "diagnostics.csv"))
         with open(os.path.join(run, "summary.json")) as f:

@@ -1,6 +1,6 @@
 // drivers/bubbles: Hysing test case 1 (B2) at h = 1/80 against the MooNMD reference, the static
 // drop (B4) under refinement, a flat stratified interface at rest, and 1 vs 2 threads.
-// Reference values of B2: ../shared/BENCHMARKS.md and ../shared/reference/hysing_case1_moonmd.txt
+// Reference values of B2: ../shared/BENCHMARKS.md and drivers/scenes/reference/hysing_case1_moonmd.txt
 // (Hysing et al. 2009, MooNMD): min circularity 0.9013 at t = 1.900, max rise velocity 0.2417 at
 // t = 0.924, y_c(3) = 1.0818.
 #include "driver_support.hpp"

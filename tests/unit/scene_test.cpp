@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <filesystem>
+
 using namespace pmf;
 
 namespace {
@@ -126,4 +129,32 @@ TEST(Scene, EditDistanceSuggestions) {
     const auto* d = drivers::find_driver("advect");
     EXPECT_EQ(d->schema.closest("numerics.stencl"), "numerics.stencil");
     EXPECT_EQ(d->schema.closest("output.picture"), "output.pictures");
+}
+
+TEST(Scene, FilePathsAreTakenBesideTheSceneFile) {
+    // The shipped scenes name their reference series relative to their folder, and the files are
+    // in the tree (drivers/scenes/reference/): a clone runs its accuracy tests on any machine.
+    namespace fs = std::filesystem;
+    const char* root = std::getenv("PMF_SOURCE_DIR");
+    ASSERT_NE(root, nullptr);
+    const fs::path scenes = fs::canonical(fs::path(root) / "drivers" / "scenes");
+    const std::pair<const char*, const char*> shipped[] = {{"taylor_green_3d.toml", "tgv_re1600_spectral512.dat"},
+                                                           {"hysing_case1.toml", "hysing_case1_moonmd.txt"}};
+    for (const auto& [scene, file] : shipped) {
+        const Scene s = Scene::load((scenes / scene).string(), {}, drivers::schema_lookup());
+        EXPECT_EQ(fs::path(s.get_string("reference.file")), scenes / "reference" / file) << scene;
+        EXPECT_GT(fs::file_size(scenes / "reference" / file), 1000u) << file;
+        EXPECT_NO_THROW(drivers::find_driver(s.driver())->validate(s)) << scene;
+    }
+    // A file that is nowhere: the error names it where the scene says it is (beside the scene
+    // file), whatever the working directory.
+    const Scene missing = Scene::load((scenes / "taylor_green_3d.toml").string(), {"reference.file=reference/none.dat"},
+                                      drivers::schema_lookup());
+    try {
+        drivers::find_driver(missing.driver())->validate(missing);
+        ADD_FAILURE() << "a missing reference file was accepted";
+    } catch (const SceneError& e) {
+        const std::string want = "reference.file: cannot open \"" + (scenes / "reference" / "none.dat").string() + "\"";
+        EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+    }
 }

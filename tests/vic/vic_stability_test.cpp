@@ -60,7 +60,7 @@ TEST(VicStability, Re1600At64CubedNeverGainsEnergy) {
     // to t ≈ 5 (kmax η ≈ 0.4 at the peak), the hard regime for a vortex method without a subgrid
     // model. With the V3 scene's numerics the energy must never rise above its running minimum
     // by more than 2e-3 relative (measured 9.6e-4: the first steps' splitting alternation) and must
-    // stay within 10 % of the 512³ spectral DNS (../shared/reference/tgv_re1600_spectral512.dat;
+    // stay within 10 % of the 512³ spectral DNS (drivers/scenes/reference/tgv_re1600_spectral512.dat;
     // measured ≤ 7.1 % with the scene's order-20 filter, 8.2 % with order 36: under-resolution
     // dissipates). Without the spectral projection and the
     // filter this run diverged at t ≈ 5.5; at 48³ it still gains 12 % near t = 9 (docs/vic.md).

@@ -45,7 +45,7 @@ TEST(VicRegression, LambOseen256) {
 }
 
 TEST(VicRegression, TaylorGreen3DAgainstSpectralReference) {
-    // V3 at 48³ to t = 2 against the 512³ pseudo-spectral DNS (../shared/reference/
+    // V3 at 48³ to t = 2 against the 512³ pseudo-spectral DNS (drivers/scenes/reference/
     // tgv_re1600_spectral512.dat): energy within 0.5 % (issue 4). Measured 0.16 %.
     const auto r = run_scene("drivers/scenes/taylor_green_3d.toml",
                              {"mesh.cells=[48,48,48]", "time.end=2", "output.pictures=[]", "output.fields_interval=0"});
@@ -61,7 +61,7 @@ TEST(VicRegression, TaylorGreen3DOtherCouplingAndGradient) {
     // The V3 options docs/vic.md compares: sources integrated in the RK stages on the particles
     // (numerics.coupling = "unsplit"), and ∇u from the spectrum (numerics.velocity_gradient =
     // "spectral"). Each must meet the same V3 requirement as the default numerics: 48³ to t = 2,
-    // energy within 0.5 % of the 512³ spectral DNS (../shared/reference/tgv_re1600_spectral512.dat).
+    // energy within 0.5 % of the 512³ spectral DNS (drivers/scenes/reference/tgv_re1600_spectral512.dat).
     for (const char* option : {"numerics.coupling=unsplit", "numerics.velocity_gradient=spectral"}) {
         const auto r = run_scene("drivers/scenes/taylor_green_3d.toml", {"mesh.cells=[48,48,48]", "time.end=2", option,
                                                                          "output.pictures=[]", "output.fields_interval=0"});
