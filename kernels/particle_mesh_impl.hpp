@@ -687,12 +687,13 @@ inline void gather_scalar(const M2PArgs<D>& a, const ScalarLocation<A, S, D>& l,
 
 /// Σ over rows of wr · (Σ_k w_x,k · row[k + lane]), k < SX, for NC components at once (they share
 /// the rows, their weights and the alignment): the interpolated values of W lattice particles whose
-/// first node is in[c]; rows(f) calls f(row offset, wr) for each row of the footprint.
+/// first node is in[c], stored at res[c] + p; rows(f) calls f(row offset, wr) for each row of the
+/// footprint.
 ///   Unaligned: SX unaligned loads per row, most of them split across cache lines.
 ///   Aligned (AVX-512, rows of the view 64-byte aligned, in[c] R values past a boundary): the row's
 ///   aligned vectors are loaded once and the windows formed by lane alignment (valignq).
 template <class A, int SX, int R, int NC, class Rows>
-PMF_INLINE void gather_rows(const real* const* in, const Batch<A>* wx, Rows&& rows, Batch<A>* res) {
+PMF_INLINE void gather_rows(const real* const* in, const Batch<A>* wx, Rows&& rows, real* const* res, std::size_t p) {
     constexpr int W = width<A>;
     Batch<A> acc[NC][SX];
     for (auto& a : acc)
@@ -720,7 +721,7 @@ PMF_INLINE void gather_rows(const real* const* in, const Batch<A>* wx, Rows&& ro
     for (int c = 0; c < NC; ++c) {
         Batch<A> r = wx[0] * acc[c][0];
         for (int k = 1; k < SX; ++k) r = xsimd::fma(wx[k], acc[c][k], r);
-        res[c] = r;
+        r.store_unaligned(res[c] + p);
     }
 }
 
@@ -729,7 +730,7 @@ PMF_INLINE void gather_rows(const real* const* in, const Batch<A>* wx, Rows&& ro
 /// three), with the aligned form when the rows allow it.
 template <class A, int SX, int D, class Rows>
 PMF_INLINE void gather_at(const M2PArgs<D>& a, bool aligned_rows, std::ptrdiff_t base, const Batch<A>* wx, Rows&& rows,
-                          Batch<A>* out) {
+                          std::size_t p) {
     constexpr int W = width<A>;
     const auto sweep = [&]<int NC>(std::integral_constant<int, NC>, int f) PMF_LAMBDA_INLINE {
         const real* in[NC];
@@ -738,12 +739,12 @@ PMF_INLINE void gather_at(const M2PArgs<D>& a, bool aligned_rows, std::ptrdiff_t
             if (aligned_rows) {
                 const int r = int(reinterpret_cast<std::uintptr_t>(in[0]) / sizeof(real) % W);
                 simd::static_for<W>([&](auto rc) PMF_LAMBDA_INLINE {
-                    if (r == decltype(rc)::value) gather_rows<A, SX, decltype(rc)::value, NC>(in, wx, rows, out + f);
+                    if (r == decltype(rc)::value) gather_rows<A, SX, decltype(rc)::value, NC>(in, wx, rows, a.out.data() + f, p);
                 });
                 return;
             }
         }
-        gather_rows<A, SX, -1, NC>(in, wx, rows, out + f);
+        gather_rows<A, SX, -1, NC>(in, wx, rows, a.out.data() + f, p);
     };
     int f = 0;
     // Where 3 SX accumulators and a row's windows fit the registers and the rows are many enough
@@ -757,17 +758,17 @@ PMF_INLINE void gather_at(const M2PArgs<D>& a, bool aligned_rows, std::ptrdiff_t
 /// W lattice particles with first node `base`: out[f] = the interpolated values.
 template <class A, class S, int D>
 PMF_INLINE void gather_lattice(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, bool aligned_rows,
-                               std::ptrdiff_t base, std::type_identity_t<Batch<A>>* out) {
+                               std::ptrdiff_t base, std::size_t p) {
     for (int f = 0; f < a.ncomp; ++f) prefetch_next_row<S, D, 0>(a.in.comp(f) + base, a.in);
     gather_at<A, S::support>(a, aligned_rows, base, l.w[0], [&](auto&& g) PMF_LAMBDA_INLINE { for_each_row<false>(l, a.in, g); },
-                             out);
+                             p);
 }
 
 /// W particles sharing a spread footprint (BatchLocation::spread): gather_rows over rows of s + SX
 /// nodes with the blended weights, as gather_lattice does for a lattice (SX = 0).
 template <class A, class S, int D, int SX>
 PMF_INLINE void gather_spread(const M2PArgs<D>& args, const BatchLocation<A, S, D>& l, bool aligned_rows,
-                              const typename BatchLocation<A, S, D>::Spread& sp, std::type_identity_t<Batch<A>>* out) {
+                              const typename BatchLocation<A, S, D>::Spread& sp, std::size_t p) {
     constexpr int s = S::support, m = max_spread_yz;
     Batch<A> u[D][s + (SX > m ? SX : m)];
     spread_weights<A, s, SX>(l.w[0], sp.e[0], u[0]);
@@ -777,7 +778,7 @@ PMF_INLINE void gather_spread(const M2PArgs<D>& args, const BatchLocation<A, S, 
     };
     for (int f = 0; f < args.ncomp; ++f)
         prefetch_next_row<S, D, 0>(args.in.comp(f) + sp.first_node + spread_rows_past<D>(sp, args.in), args.in);
-    gather_at<A, s + SX>(args, aligned_rows, sp.first_node, u[0], rows, out);
+    gather_at<A, s + SX>(args, aligned_rows, sp.first_node, u[0], rows, p);
 }
 
 template <class A, class S, int D>
@@ -806,20 +807,17 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
             BatchLocation<A, S, D> l(geo, a.pos, p);
             using Shape = typename BatchLocation<A, S, D>::Shape;
             typename BatchLocation<A, S, D>::Spread sp;
-            Batch<A> out[max_fields];
             const Shape shape = l.in_domain ? l.shape(geo, a.in, max_spreads<A, S, D>(), sp) : Shape::neither;
             if (shape == Shape::lattice) {
-                gather_lattice(a, l, aligned_rows, l.first_node(a.in), out);
+                gather_lattice(a, l, aligned_rows, l.first_node(a.in), p);
             } else if (shape == Shape::spread) {
                 with_spread_x<A, S, D>(sp, [&](auto sx) PMF_LAMBDA_INLINE {
-                    gather_spread<A, S, D, decltype(sx)::value>(a, l, aligned_rows, sp, out);
+                    gather_spread<A, S, D, decltype(sx)::value>(a, l, aligned_rows, sp, p);
                 });
             } else {
                 for (int k = 0; k < W; ++k) one(p + k);
                 one_by_one += W;
-                continue;
             }
-            for (int f = 0; f < a.ncomp; ++f) out[f].store_unaligned(a.out[f] + p);
         }
         one_by_one += e - p;
         for (; p < e; ++p) one(p);
