@@ -12,7 +12,6 @@
 
 
 namespace pmf::kernels {
-
 namespace split_detail {
 
 using simd::Batch;
@@ -67,7 +66,10 @@ PMF_INLINE bool two_cells(const Batch<A>& e, real e0, real& lower, xsimd::batch_
 }
 
 /// Particles of a contiguous line (x sweep): SIMD over W consecutive particles. False as soon as
-/// a footprint leaves the margin (the buffer is then partly filled).
+/// a footprint leaves the margin (the buffer is then partly filled). Rows are added with their
+/// full-width tail (the buffer's W of slack), so the next batch's load of that segment is served
+/// by store-to-load forwarding; the masked tail stalled it once per batch (remesh_split/2d/cic
+/// 1.87 → 1.49 ns, 3d/cic 3.55 → 3.20, with two-cell batches as one row of s + 1 weights).
 template <class A, class S>
 bool x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, std::ptrdiff_t comp_stride, Margin mg) {
     const int G = mg.G;
@@ -87,21 +89,21 @@ bool x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, st
                 const Batch<A> qv = Batch<A>::load_unaligned(q[c] + i);
                 Batch<A> v[s];
                 for (int k = 0; k < s; ++k) v[k] = w[k] * qv;
-                simd::scatter_row<s, A>(buf + c * comp_stride + G + int(j0) - S::shift, v);
+                simd::scatter_row<s, A, true>(buf + c * comp_stride + G + int(j0) - S::shift, v);
             }
         } else if (real e; two_cells<A>(j - lane, j0, e, lower) && mg.holds(G + e - S::shift, W + s)) {
-            // Two lattice groups a cell apart: a scatter_row each, with the other group's lanes zero.
+            // Two lattice groups a cell apart: one row of s + 1 weights from the lower cell, each
+            // lane's own weights at its own offset (u_k = w_k in the lower group, w_{k−1} above).
             const Batch<A> zero(real(0));
+            Batch<A> u[s + 1];
+            u[0] = xsimd::select(lower, w[0], zero);
+            for (int k = 1; k < s; ++k) u[k] = xsimd::select(lower, w[k], w[k - 1]);
+            u[s] = xsimd::select(lower, zero, w[s - 1]);
             for (int c = 0; c < ncomp; ++c) {
                 const Batch<A> qv = Batch<A>::load_unaligned(q[c] + i);
-                Batch<A> v[s], u[s];
-                for (int k = 0; k < s; ++k) {
-                    const Batch<A> wq = w[k] * qv;
-                    v[k] = xsimd::select(lower, wq, zero), u[k] = xsimd::select(lower, zero, wq);
-                }
-                real* const b = buf + c * comp_stride + G + int(e) - S::shift;
-                simd::scatter_row<s, A>(b, v);
-                simd::scatter_row<s, A>(b + 1, u);
+                Batch<A> v[s + 1];
+                for (int k = 0; k <= s; ++k) v[k] = u[k] * qv;
+                simd::scatter_row<s + 1, A, true>(buf + c * comp_stride + G + int(e) - S::shift, v);
             }
         } else {
             for (int l = 0; l < W; ++l) {
@@ -128,13 +130,19 @@ bool x_line(const real* const* q, const real* d, int n, int ncomp, real* buf, st
 /// buffer update per node instead of s. A footprint that starts behind the window, or lanes in
 /// different cells, are added to the buffer directly (which the window's entries join later).
 /// One component at a time: the window takes s registers per component.
+///
+/// The panel's lines are a mesh row or plane apart, more streams than the hardware prefetcher
+/// follows. Node i prefetches into L2 node i of the next panel (next_q, next_d: its first node's
+/// offsets from this one's; the next W nodes along x in the lines' order), a whole panel ahead.
+/// Against prefetching this panel 16 nodes ahead, which left every panel's first 16 nodes to
+/// demand misses: remesh_split/3d/cic 3.33, 3.54 → 2.65, 2.68 ns, 3d/mp4 3.77, 3.99 → 3.08, 3.11,
+/// 3d/lambda42 4.69, 4.92 → 4.13, 4.26 (medians of 3, two runs in alternation; 2D unchanged).
 template <class A, class S>
 bool panel(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_t ds, int n, int ncomp,
-           real* buf, std::ptrdiff_t comp_stride, Margin mg) {
+           real* buf, std::ptrdiff_t comp_stride, Margin mg, std::ptrdiff_t next_q, std::ptrdiff_t next_d) {
     const int G = mg.G;
     constexpr int W = width<A>;
     constexpr int s = S::support;
-    constexpr int prefetch_rows = 16; // lines a stride apart (mesh rows or planes): no hardware stream follows them
     for (int c = 0; c < ncomp; ++c) {
         real* const b = buf + c * comp_stride;
         Batch<A> acc[s];
@@ -150,10 +158,8 @@ bool panel(const real* const* q, std::ptrdiff_t qs, const real* d, std::ptrdiff_
             c0 = -1;
         };
         for (int i = 0; i < n; ++i) {
-            if (i + prefetch_rows < n) {
-                if (c == 0) __builtin_prefetch(d + (i + prefetch_rows) * ds, 0, 3);
-                __builtin_prefetch(q[c] + (i + prefetch_rows) * qs, 0, 3);
-            }
+            if (c == 0) __builtin_prefetch(d + next_d + i * ds, 0, 2);
+            __builtin_prefetch(q[c] + next_q + i * qs, 0, 2);
             const Batch<A> t = Batch<A>(real(i)) + Batch<A>::load_unaligned(d + i * ds);
             const Batch<A> j = xsimd::floor(t + Batch<A>(real(cell_offset<S>)));
             Batch<A> w[s];
@@ -311,6 +317,11 @@ std::size_t sweep_run(const SweepArgs<D>& a, int G_cap, real* scratch, std::size
         for (int c = 0; c < nc; ++c) q[c] = a.q.comp(c) + a.q.offset(first);
         const real* d = a.disp.comp(0) + a.disp.offset(first);
         const int nl = ax == 0 ? 1 : (a.q.n[0] - first[0] < W ? a.q.n[0] - first[0] : W);
+        std::ptrdiff_t next_q = 0, next_d = 0;
+        if (l + 1 < nlines) {
+            const Index<D> nf = li.node(l + 1, W);
+            next_q = a.q.offset(nf) - a.q.offset(first), next_d = a.disp.offset(nf) - a.disp.offset(first);
+        }
         // Deposit into the buffer with the margin of |δ| ≤ 2 cells (that of one step at a moderate
         // CFL); a line that leaves it is deposited again with the margin its max |δ| asks for
         // (reach + max|δ| + 2). No pass over the displacements first, neither of the field nor of
@@ -324,7 +335,7 @@ std::size_t sweep_run(const SweepArgs<D>& a, int G_cap, real* scratch, std::size
             for (std::ptrdiff_t k = 0; k < comp_stride * nc; k += W) Batch<A>(real(0)).store_aligned(buf + k);
             const Margin mg{n, G};
             if (ax == 0) return x_line<A, S>(q, d, n, nc, buf, comp_stride, mg);
-            if (nl == W) return panel<A, S>(q, qs, d, ds, n, nc, buf, comp_stride, mg);
+            if (nl == W) return panel<A, S>(q, qs, d, ds, n, nc, buf, comp_stride, mg, next_q, next_d);
             for (int k = 0; k < nl; ++k) {
                 const real* qk[max_fields];
                 for (int c = 0; c < nc; ++c) qk[c] = q[c] + k;
