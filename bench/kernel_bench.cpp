@@ -10,12 +10,14 @@
 //             multiple of the batch width, and particles that the step would carry out stopped
 //             at the wall.
 // remesh_split sweeps node fields (its particles are the nodes): lattice only. sort is the
-// engine's binning alone: stencil "cells", no reference twin.
+// engine's binning alone (with the tuned key pass, as the kernels bin): stencil "cells", no
+// reference twin.
 // Counters: ns_per_particle (remesh_split: per node, all sweeps; ghosts: ns_per_node, per ghost
 // node); p2m and m2p with the tuned kernels also scalar_share, the particles they took one at a
 // time (P2MArgs / M2PArgs::one_by_one). floor/3d/mp4/*: floor_bench.cpp.
 #include "bench_support.hpp"
 #include "engine/binning.hpp"
+#include "kernels/binning_keys.hpp"
 #include "kernels/particle_mesh.hpp"
 #include "kernels/reference/particle_mesh.hpp"
 #include "kernels/reference/remesh_split.hpp"
@@ -263,14 +265,15 @@ void bm_sort(benchmark::State& st, bool shuffled) {
     auto& P = particles<D>(shuffled ? Set::shuffled : Set::lattice);
     ParticleSet<D, Value> s = P.set;
     Binning<D> b;
-    b.sort(P.grid, s); // warm-up: buffers and scratch allocated once, as in a run
+    const auto keys = kernels::tuned_bin_keys<D>(active_isa());
+    b.sort(P.grid, s, keys); // warm-up: buffers and scratch allocated once, as in a run
     bench::ItemTimer t;
     for (auto _ : st) {
         st.PauseTiming();
         s = P.set;
         st.ResumeTiming();
         t.start();
-        b.sort(P.grid, s);
+        b.sort(P.grid, s, keys);
         benchmark::ClobberMemory();
         t.stop();
     }

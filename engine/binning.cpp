@@ -11,8 +11,46 @@
 namespace pmf {
 
 template <int D>
+std::size_t bin_keys(const BinKeyParams<D>& k, const std::array<const real*, D>& pos, std::size_t b, std::size_t e,
+                     std::uint32_t* key) {
+    std::size_t bad = std::numeric_limits<std::size_t>::max();
+    for (std::size_t i = b; i < e; ++i) {
+        std::uint32_t v = 0;
+        bool ok = true;
+        for (int d = 0; d < D; ++d) {
+            const double x = pos[d][i];
+            ok = ok && x >= k.lo[d] && x <= k.hi_ok[d]; // NaN fails too
+            v += std::uint32_t(axis_cell((x - k.origin[d]) * k.inv_h[d], k.n[d], k.past_end[d])) * k.mult[d];
+        }
+        if (!ok) {
+            if (bad > i) bad = i;
+            v = 0;
+        }
+        key[i] = v;
+    }
+    return bad;
+}
+
+template <int D>
+BinKeyParams<D> Binning<D>::key_params(const Grid<D>& grid, Key by) {
+    BinKeyParams<D> kp;
+    std::uint32_t m = 1;
+    for (int d = 0; d < D; ++d) {
+        kp.n[d] = grid.n[d];
+        kp.past_end[d] = by == Key::nearest_node && grid.periodic[d] ? 0 : grid.n[d] - 1;
+        kp.lo[d] = double(real(grid.lo[d])); // the domain as the kernels check it, in `real`
+        kp.origin[d] = by == Key::nearest_node ? kp.lo[d] - 0.5 * grid.h[d] : kp.lo[d];
+        kp.inv_h[d] = 1.0 / grid.h[d];
+        kp.hi_ok[d] = double(real(grid.hi(d)));
+        kp.mult[d] = m;
+        m *= std::uint32_t(grid.n[d]);
+    }
+    return kp;
+}
+
+template <int D>
 void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& pos, std::size_t count,
-                         std::string_view where, Key by) {
+                         std::string_view where, Key by, BinKeyPass<D> keys) {
     require(count < std::numeric_limits<std::uint32_t>::max(), where, "too many particles to bin: ", count);
     std::size_t ncells = grid.nodes();
     require(ncells < std::numeric_limits<std::uint32_t>::max(), where, "too many cells to bin: ", ncells);
@@ -36,52 +74,33 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     m_counts.assign(std::size_t(nt) * row, 0);
     m_local.resize(std::size_t(nt) * bucket_cells);
 
-    std::array<double, D> lo, inv_h, hi_ok;
-    std::array<std::uint32_t, D> mult;
-    std::array<int, D> past_end; // the cell of s ≥ n
-    std::uint32_t m = 1;
-    const double shift = by == Key::nearest_node ? 0.5 : 0.0;
-    for (int d = 0; d < D; ++d) {
-        past_end[d] = by == Key::nearest_node && grid.periodic[d] ? 0 : grid.n[d] - 1;
-        lo[d] = double(real(grid.lo[d])); // the domain as the kernels check it, in `real`
-        inv_h[d] = 1.0 / grid.h[d];
-        hi_ok[d] = double(real(grid.hi(d)));
-        mult[d] = m;
-        m *= std::uint32_t(grid.n[d]);
-    }
+    const BinKeyParams<D> kp = key_params(grid, by);
+    if (!keys) keys = &bin_keys<D>;
     constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
     std::vector<std::size_t> bad(nt, none);
 
     // nt chunks of the particles, whatever team the runtime gives (a call inside a parallel
-    // region runs on one thread: each thread of the team takes every team-size-th chunk).
+    // region runs on one thread: each thread of the team takes every team-size-th chunk). The
+    // keys of a block, then its counts per bucket, while the block's keys are in L1.
 #pragma omp parallel num_threads(nt)
     for (int t = omp_get_thread_num(); t < nt; t += omp_get_num_threads()) {
+        constexpr std::size_t block = 2048;
         const std::size_t b = count * t / nt, e = count * (t + 1) / nt;
         std::uint32_t* cnt = m_counts.data() + std::size_t(t) * row;
-        for (std::size_t i = b; i < e; ++i) {
-            std::uint32_t key = 0;
-            bool ok = true;
-            for (int d = 0; d < D; ++d) {
-                const double x = pos[d][i];
-                ok = ok && x >= lo[d] && x <= hi_ok[d]; // NaN fails too
-                const int c = axis_cell((x - lo[d]) * inv_h[d] + shift, grid.n[d], past_end[d]);
-                key += std::uint32_t(c) * mult[d];
-            }
-            if (!ok) {
-                if (bad[t] == none) bad[t] = i;
-                key = 0;
-            }
-            m_key[i] = key;
-            ++cnt[key / bucket_cells];
+        for (std::size_t i0 = b; i0 < e; i0 += block) {
+            const std::size_t i1 = std::min(e, i0 + block);
+            const std::size_t first = keys(kp, pos, i0, i1, m_key.data());
+            if (bad[t] == none) bad[t] = first;
+            for (std::size_t i = i0; i < i1; ++i) ++cnt[m_key[i] / bucket_cells];
         }
     }
     const std::size_t first_bad = *std::min_element(bad.begin(), bad.end());
     if (first_bad != none) {
         for (int d = 0; d < D; ++d) {
             const double x = pos[d][first_bad];
-            if (!(x >= lo[d] && x <= hi_ok[d]))
+            if (!(x >= kp.lo[d] && x <= kp.hi_ok[d]))
                 fail(where, "particle ", first_bad, " has x[", d, "] = ", x, " outside the ",
-                     grid.periodic[d] ? "periodic" : "non-periodic", " domain [", lo[d], ", ", hi_ok[d], "]");
+                     grid.periodic[d] ? "periodic" : "non-periodic", " domain [", kp.lo[d], ", ", kp.hi_ok[d], "]");
         }
     }
 
@@ -142,7 +161,7 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
 
     // One tile per non-empty slab.
     m_tiles.clear();
-    const std::size_t plane = mult[D - 1];
+    const std::size_t plane = kp.mult[D - 1];
     const int T = slab_thickness<D>();
     for (int s = 0; s * T < grid.n[D - 1]; ++s) {
         const std::size_t c0 = plane * std::size_t(s * T);
@@ -188,5 +207,11 @@ void Binning<D>::permute_column(const real* from, real* to, real* via, bool back
 template class Binning<1>;
 template class Binning<2>;
 template class Binning<3>;
+template std::size_t bin_keys<1>(const BinKeyParams<1>&, const std::array<const real*, 1>&, std::size_t, std::size_t,
+                                 std::uint32_t*);
+template std::size_t bin_keys<2>(const BinKeyParams<2>&, const std::array<const real*, 2>&, std::size_t, std::size_t,
+                                 std::uint32_t*);
+template std::size_t bin_keys<3>(const BinKeyParams<3>&, const std::array<const real*, 3>&, std::size_t, std::size_t,
+                                 std::uint32_t*);
 
 } // namespace pmf

@@ -24,6 +24,28 @@ namespace pmf {
 /// of them).
 inline int axis_cell(double s, int n, int past_end) { return s >= 0 ? (s < n ? int(s) : past_end) : 0; }
 
+/// What the key pass of Binning::compute needs per axis. Particle i's key is
+/// Σ_d axis_cell((x_d − origin[d]) · inv_h[d], n[d], past_end[d]) · mult[d] (origin = lo, or
+/// lo − ½h by nearest node), the cell or nearest node's index with x fastest; a particle outside
+/// [lo[d], hi_ok[d]] on some axis, or NaN there, gets key 0 and is reported.
+template <int D>
+struct BinKeyParams {
+    std::array<double, D> origin{}, inv_h{}, lo{}, hi_ok{};
+    std::array<int, D> n{}, past_end{};
+    std::array<std::uint32_t, D> mult{};
+};
+
+/// A key pass: key[i] for particles i ∈ [b, e); returns the first particle outside the domain, or
+/// SIZE_MAX. bin_keys below is the plain form; the tuned kernels have a SIMD one
+/// (kernels::tuned_bin_keys) that gives the same keys.
+template <int D>
+using BinKeyPass = std::size_t (*)(const BinKeyParams<D>& k, const std::array<const real*, D>& pos, std::size_t b,
+                                   std::size_t e, std::uint32_t* key);
+
+template <int D>
+std::size_t bin_keys(const BinKeyParams<D>& k, const std::array<const real*, D>& pos, std::size_t b, std::size_t e,
+                     std::uint32_t* key);
+
 template <int D>
 class Binning {
   public:
@@ -34,9 +56,13 @@ class Binning {
     enum class Key { cell, nearest_node };
 
     /// Sorts `count` particles with positions pos[d][i] on `grid`; a particle outside the domain
-    /// is a pmf::Error from `where`.
+    /// is a pmf::Error from `where`. `keys` computes the keys (bin_keys if null); any pass gives
+    /// the same permutation.
     void compute(const Grid<D>& grid, const std::array<const real*, D>& pos, std::size_t count,
-                 std::string_view where = "Binning::compute", Key by = Key::cell);
+                 std::string_view where = "Binning::compute", Key by = Key::cell, BinKeyPass<D> keys = nullptr);
+
+    /// The key pass's parameters for `grid` (those compute() uses).
+    static BinKeyParams<D> key_params(const Grid<D>& grid, Key by);
 
     /// New particle i is old particle permutation()[i].
     std::span<const std::uint32_t> permutation() const noexcept { return m_perm; }
@@ -56,10 +82,10 @@ class Binning {
 
     /// Sorts and permutes a particle set in place; returns the tiles of the new order.
     template <class Set>
-    std::span<const TileRange> sort(const Grid<D>& grid, Set& set) {
+    std::span<const TileRange> sort(const Grid<D>& grid, Set& set, BinKeyPass<D> keys = nullptr) {
         std::array<const real*, D> p;
         for (int d = 0; d < D; ++d) p[d] = set.pos(d);
-        compute(grid, p, set.size());
+        compute(grid, p, set.size(), "Binning::sort", Key::cell, keys);
         set.permute(m_perm);
         return m_tiles;
     }

@@ -8,9 +8,11 @@ set(PMF_TUNED_KERNELS
   "particle_mesh:P2MKernel"
   "particle_mesh:M2PKernel"
   "remesh_split:SplitRemeshKernel"
+  "binning_keys:BinKeysKernel"
 )
 
 add_library(pmf_kernels
+  binning_keys.cpp
   operators.cpp
   particle_mesh.cpp
   poisson.cpp

@@ -1,5 +1,7 @@
 #include "kernels/particle_mesh.hpp"
 
+#include "kernels/binning_keys.hpp"
+
 #include "kernels/isa_dispatch.hpp"
 #include "kernels/stencil_dispatch.hpp"
 
@@ -179,9 +181,9 @@ Binned<D>& binned() {
 /// D … D + extra − 1 are free and column D + extra is the way through (Binning::permute_column).
 template <int D>
 Binned<D>& bin_positions(const Grid<D>& g, const std::type_identity_t<std::array<const real*, D>>& pos, std::size_t count, int extra,
-                         std::string_view where) {
+                         std::string_view where, Isa isa) {
     Binned<D>& s = binned<D>();
-    s.bin.compute(g, pos, count, where, Binning<D>::Key::nearest_node);
+    s.bin.compute(g, pos, count, where, Binning<D>::Key::nearest_node, tuned_bin_keys<D>(isa));
     constexpr std::size_t line = 64 / sizeof(real);
     s.stride = (count + line - 1) / line * line;
     const std::size_t need = s.stride * std::size_t(D + extra + 1);
@@ -218,7 +220,7 @@ void p2m(std::string_view stencil, const P2MArgs<D>& a, Isa isa) {
     std::size_t bad = no_particle;
     if (a.tiles.empty() && a.bin_unordered && binning_pays(stencil, a.ncomp, a.grid, a.pos, a.count)) {
         // Sorted copies of positions and values, deposited in the binning's tiles.
-        Binned<D>& s = bin_positions(a.grid, a.pos, a.count, a.ncomp, "p2m");
+        Binned<D>& s = bin_positions(a.grid, a.pos, a.count, a.ncomp, "p2m", isa);
         P2MArgs<D> b = a;
         for (int d = 0; d < D; ++d) b.pos[d] = s.column(d);
         for (int c = 0; c < a.ncomp; ++c) {
@@ -247,7 +249,7 @@ void m2p(std::string_view stencil, const M2PArgs<D>& a, Isa isa) {
     std::size_t bad = no_particle;
     if (a.bin_unordered && binning_pays(stencil, a.ncomp, a.grid, a.pos, a.count)) {
         // Sorted copies of the positions, results in sorted order, scattered back.
-        Binned<D>& s = bin_positions(a.grid, a.pos, a.count, a.ncomp, "m2p");
+        Binned<D>& s = bin_positions(a.grid, a.pos, a.count, a.ncomp, "m2p", isa);
         M2PArgs<D> b = a;
         for (int d = 0; d < D; ++d) b.pos[d] = s.column(d);
         for (int c = 0; c < a.ncomp; ++c) b.out[c] = s.column(D + c);

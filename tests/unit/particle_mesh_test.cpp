@@ -1,5 +1,7 @@
 // Tuned P2M / M2P against the scalar reference on whole fields, for every ISA this machine runs,
 // every stencil, D = 1, 2, 3, and lattice / shuffled / clustered / on-face / advected particle sets.
+#include "engine/binning.hpp"
+#include "kernels/binning_keys.hpp"
 #include "kernels/particle_mesh.hpp"
 #include "kernels/reference/particle_mesh.hpp"
 #include "kernels/stencil_dispatch.hpp"
@@ -602,4 +604,87 @@ TEST(ParticleMesh, BadInputIsNamed) {
     expect_error([&] { m2p("mp4", big.m2p_args(f2.view(), 1, out)); }, "pmf::m2p: particle 1042 has x[1] = 1.5");
     big.x[0][7] = std::nan("");
     expect_error([&] { m2p("mp4", big.m2p_args(f2.view(), 1, out)); }, "pmf::m2p: particle 7 has x[0] = nan");
+}
+
+namespace {
+/// Positions on `g` that a key pass can get wrong: random ones, every cell face and every midpoint
+/// between nodes (where the nearest node changes), the domain's ends, just past them, and NaN
+/// (outside: key 0 and reported); 2003 of them, no multiple of any vector width.
+template <int D>
+std::array<std::vector<real>, D> key_cases(const Grid<D>& g, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    const std::size_t n = 2003;
+    std::array<std::vector<real>, D> x;
+    for (int d = 0; d < D; ++d) {
+        std::uniform_real_distribution<double> U(g.lo[d], g.hi(d));
+        std::uniform_int_distribution<int> cell(0, g.n[d]);
+        x[d].resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            switch (i % 5) {
+            case 0: x[d][i] = real(U(rng)); break;
+            case 1: x[d][i] = real(g.lo[d] + cell(rng) * g.h[d]); break;         // a cell face
+            case 2: x[d][i] = real(g.lo[d] + (cell(rng) + 0.5) * g.h[d]); break; // between two nodes
+            case 3: x[d][i] = real(i % 2 ? g.lo[d] : g.hi(d)); break;
+            default: x[d][i] = real(U(rng));
+            }
+        }
+    }
+    x[D - 1][1001] = real(g.hi(D - 1) + 1e-9);         // just past the upper end
+    x[0][1500] = real(g.lo[0] - 1e-12);               // just below the lower end
+    x[0][1700] = std::numeric_limits<real>::quiet_NaN(); // not a number
+    return x;
+}
+} // namespace
+
+/// The SIMD key pass of every ISA gives the keys of the plain pass (pmf::bin_keys) particle by
+/// particle and reports the same first particle outside, by cell and by nearest node, periodic and
+/// not, over ranges that start and end off the vector width; and Binning::compute with it gives the
+/// plain pass's permutation at 1 and 2 threads.
+TEST(Binning, TunedKeyPassGivesThePlainKeys) {
+    const auto check = [&]<int D>(const Grid<D>& g) {
+        const auto x = key_cases<D>(g, 5 + D);
+        std::array<const real*, D> p;
+        for (int d = 0; d < D; ++d) p[d] = x[d].data();
+        const std::size_t n = x[0].size();
+        for (auto by : {Binning<D>::Key::cell, Binning<D>::Key::nearest_node}) {
+            const auto kp = Binning<D>::key_params(g, by);
+            std::vector<std::uint32_t> plain(n), tuned(n);
+            for (std::size_t b : {std::size_t(0), std::size_t(3), std::size_t(1002)}) {
+                const std::size_t e = n - b / 3;
+                const std::size_t bad_plain = bin_keys<D>(kp, p, b, e, plain.data());
+                for (Isa isa : available_isas()) {
+                    std::fill(tuned.begin(), tuned.end(), 7u);
+                    const std::size_t bad_tuned = tuned_bin_keys<D>(isa)(kp, p, b, e, tuned.data());
+                    EXPECT_EQ(bad_tuned, bad_plain) << to_string(isa) << " D=" << D << " b=" << b;
+                    std::size_t differ = 0;
+                    for (std::size_t i = b; i < e; ++i) differ += tuned[i] != plain[i];
+                    EXPECT_EQ(differ, 0u) << to_string(isa) << " D=" << D << " b=" << b;
+                    if (b > 0) {
+                        EXPECT_EQ(tuned[b - 1], 7u) << "wrote before b";
+                    }
+                    if (e < n) {
+                        EXPECT_EQ(tuned[e], 7u) << "wrote past e";
+                    }
+                }
+            }
+        }
+        // Through Binning::compute (inside the domain only: an outside particle is an error).
+        auto y = x;
+        for (int d = 0; d < D; ++d)
+            for (auto& v : y[d])
+                if (!(v >= g.lo[d] && v <= g.hi(d))) v = real(g.lo[d]);
+        for (int d = 0; d < D; ++d) p[d] = y[d].data();
+        Binning<D> ref, fast;
+        ref.compute(g, p, n, "test", Binning<D>::Key::nearest_node);
+        for (int threads : {1, 2})
+            for (Isa isa : available_isas()) {
+                test::with_threads(threads, [&] {
+                    fast.compute(g, p, n, "test", Binning<D>::Key::nearest_node, tuned_bin_keys<D>(isa));
+                });
+                EXPECT_TRUE(std::ranges::equal(ref.permutation(), fast.permutation())) << to_string(isa) << threads;
+            }
+    };
+    check(Grid<1>::make({37}, {-1}, {2}, {true}));
+    check(Grid<2>::make({40, 37}, {-1, 0}, {1, 2}, {true, false}));
+    check(Grid<3>::make({12, 10, 9}, {0, 0, 0.5}, {1, 1.5, 3}, {false, true, true}));
 }
