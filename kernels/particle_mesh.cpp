@@ -1,7 +1,6 @@
 #include "kernels/particle_mesh.hpp"
 
 #include "kernels/binning_keys.hpp"
-
 #include "kernels/isa_dispatch.hpp"
 #include "kernels/stencil_dispatch.hpp"
 

@@ -12,6 +12,7 @@
 
 
 namespace pmf::kernels {
+
 namespace split_detail {
 
 using simd::Batch;
