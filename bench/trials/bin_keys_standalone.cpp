@@ -1,6 +1,6 @@
 // Trial, not part of the build: the binning's key pass alone on 128³ shuffled 3D particles, the
-// engine's scalar form (scalar) against AVX-512 (vec: keys, then the bucket counts; vec2: counts
-// fused per batch), medians of 7, ns a particle. The README's 4.84 against 1.25 ns came from:
+// engine's scalar form (scalar) against AVX-512 (vec: the keys, then the bucket counts), medians
+// of 7, ns a particle. The README's 4.84 against 1.25 ns came from:
 //   g++ -O2 -march=native bench/trials/bin_keys_standalone.cpp -o /tmp/bin_keys && /tmp/bin_keys
 #include <chrono>
 #include <cstdio>
@@ -58,31 +58,8 @@ int main() {
         for (size_t j = 0; j < N; ++j) ++cnt[key[j] >> 14];
         return bad;
     };
-    auto vec2 = [&] { // fused count
-        size_t bad = ~size_t(0);
-        __m512d vlo[3], vih[3], vhi[3], vn[3], vpe[3];
-        for (int d = 0; d < 3; ++d) vlo[d] = _mm512_set1_pd(lo[d]), vih[d] = _mm512_set1_pd(inv_h[d]), vhi[d] = _mm512_set1_pd(hi_ok[d]), vn[d] = _mm512_set1_pd(n), vpe[d] = _mm512_set1_pd(past_end[d]);
-        alignas(32) uint32_t kk[8];
-        for (size_t i = 0; i + 8 <= N; i += 8) {
-            __m256i k = _mm256_setzero_si256(); __mmask8 ok = 0xff;
-            for (int d = 0; d < 3; ++d) {
-                __m512d x = _mm512_loadu_pd(pos[d] + i);
-                ok &= _mm512_cmp_pd_mask(x, vlo[d], _CMP_GE_OQ) & _mm512_cmp_pd_mask(x, vhi[d], _CMP_LE_OQ);
-                __m512d s = _mm512_mul_pd(_mm512_sub_pd(x, vlo[d]), vih[d]);
-                s = _mm512_max_pd(s, _mm512_setzero_pd());
-                s = _mm512_mask_mov_pd(s, _mm512_cmp_pd_mask(s, vn[d], _CMP_GE_OQ), vpe[d]);
-                __m256i c = _mm512_cvttpd_epi32(s);
-                k = _mm256_add_epi32(k, _mm256_mullo_epi32(c, _mm256_set1_epi32(mult[d])));
-            }
-            if (ok != 0xff) { if (bad == ~size_t(0)) bad = i + __builtin_ctz(~ok & 0xff); k = _mm256_maskz_mov_epi32(ok, k); }
-            _mm256_storeu_si256((__m256i*)(key.data() + i), k);
-            _mm256_store_si256((__m256i*)kk, _mm256_srli_epi32(k, 14));
-            for (int l = 0; l < 8; ++l) ++cnt[kk[l]];
-        }
-        return bad;
-    };
     for (int rep = 0; rep < 3; ++rep) {
-        for (auto [name, f] : {std::pair<const char*, std::function<size_t()>>{"scalar", scalar}, {"vec", vec}, {"vec2", vec2}}) {
+        for (auto [name, f] : {std::pair<const char*, std::function<size_t()>>{"scalar", scalar}, {"vec", vec}}) {
             std::vector<double> t;
             for (int r = 0; r < 7; ++r) { auto t0 = clk::now(); volatile size_t b = f(); (void)b; t.push_back(std::chrono::duration<double>(clk::now() - t0).count()); }
             std::sort(t.begin(), t.end());
