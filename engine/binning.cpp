@@ -64,7 +64,7 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
     // of 3, both orders; the lattice sets +3 to +4 %).
     const std::size_t nbuckets = (ncells + bucket_cells - 1) / bucket_cells;
     m_key.resize(count);
-    m_perm.resize(count);
+    m_perm_formed = false;
     m_bucket_key.resize(count);
     m_bucket_index.resize(count);
     m_bucket_pos.resize(count);
@@ -151,9 +151,7 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
                 at += n;
             }
             for (std::uint32_t i = b; i < e; ++i) {
-                const std::uint32_t to = local[m_bucket_key[i] - first]++;
-                m_perm[to] = m_bucket_index[i];
-                m_from_bucket[to] = i;
+                m_from_bucket[local[m_bucket_key[i] - first]++] = i;
             }
         }
     }
@@ -172,8 +170,20 @@ void Binning<D>::compute(const Grid<D>& grid, const std::array<const real*, D>& 
 }
 
 template <int D>
+std::span<const std::uint32_t> Binning<D>::permutation() {
+    if (!m_perm_formed) {
+        const std::ptrdiff_t n = std::ptrdiff_t(m_from_bucket.size());
+        m_perm.resize(std::size_t(n));
+#pragma omp parallel for schedule(static)
+        for (std::ptrdiff_t k = 0; k < n; ++k) m_perm[k] = original_index(std::size_t(k));
+        m_perm_formed = true;
+    }
+    return m_perm;
+}
+
+template <int D>
 void Binning<D>::permute_column(const real* from, real* to, real* via, bool back) const {
-    const std::ptrdiff_t n = std::ptrdiff_t(m_perm.size()), nb = std::ptrdiff_t(m_bucket_start.size()) - 1;
+    const std::ptrdiff_t n = std::ptrdiff_t(m_from_bucket.size()), nb = std::ptrdiff_t(m_bucket_start.size()) - 1;
     const std::uint32_t* const pos = m_bucket_pos.data();
     const std::uint32_t* const fb = m_from_bucket.data();
     const std::uint32_t* const start = m_bucket_start.data();

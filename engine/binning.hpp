@@ -64,8 +64,13 @@ class Binning {
     /// The key pass's parameters for `grid` (those compute() uses).
     static BinKeyParams<D> key_params(const Grid<D>& grid, Key by);
 
-    /// New particle i is old particle permutation()[i].
-    std::span<const std::uint32_t> permutation() const noexcept { return m_perm; }
+    /// New particle i is old particle permutation()[i]. Formed on the first call after compute(),
+    /// from the two maps of the buckets' order: the sort itself does not write it (one random
+    /// write a particle less in its pass by cell), since the binned kernels need it only to name a
+    /// particle outside the domain (original_index).
+    std::span<const std::uint32_t> permutation();
+    /// permutation()[k] without forming the permutation.
+    std::uint32_t original_index(std::size_t k) const noexcept { return m_bucket_index[m_from_bucket[k]]; }
     /// Tiles of the sorted order (one per non-empty slab, increasing).
     std::span<const TileRange> tiles() const noexcept { return m_tiles; }
     /// cell_start()[c] .. cell_start()[c+1]: the sorted particles in cell (or nearest node) c
@@ -86,7 +91,7 @@ class Binning {
         std::array<const real*, D> p;
         for (int d = 0; d < D; ++d) p[d] = set.pos(d);
         compute(grid, p, set.size(), "Binning::sort", Key::cell, keys);
-        set.permute(m_perm);
+        set.permute(permutation());
         return m_tiles;
     }
 
@@ -97,6 +102,7 @@ class Binning {
     std::vector<std::uint32_t> m_bucket_pos;  ///< particle i's place in the buckets' order
     std::vector<std::uint32_t> m_from_bucket; ///< sorted particle k's place in the buckets' order
     std::vector<TileRange> m_tiles;
+    bool m_perm_formed = false; ///< m_perm is that of the last compute()
 };
 
 extern template class Binning<1>;

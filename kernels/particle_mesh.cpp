@@ -228,7 +228,7 @@ void p2m(std::string_view stencil, const P2MArgs<D>& a, Isa isa) {
         }
         b.tiles = s.bin.tiles();
         bad = run_p2m(id, b, isa);
-        if (bad != no_particle) bad = s.bin.permutation()[bad];
+        if (bad != no_particle) bad = s.bin.original_index(bad);
     } else {
         bad = run_p2m(id, a, isa);
     }
@@ -253,7 +253,7 @@ void m2p(std::string_view stencil, const M2PArgs<D>& a, Isa isa) {
         for (int d = 0; d < D; ++d) b.pos[d] = s.column(d);
         for (int c = 0; c < a.ncomp; ++c) b.out[c] = s.column(D + c);
         bad = run(b);
-        if (bad != no_particle) bad = s.bin.permutation()[bad];
+        if (bad != no_particle) bad = s.bin.original_index(bad);
         else
             for (int c = 0; c < a.ncomp; ++c) s.bin.permute_column(b.out[c], a.out[c], s.column(D + a.ncomp), true);
     } else {

@@ -265,6 +265,13 @@ void check_binning(int threads, std::size_t n, const Grid<D>& g, typename Binnin
         p[d] = x[d].data();
     }
     Binning<D> b;
+    // First the particles in reverse order, with that sort's permutation formed: the permutation
+    // checked below must be formed anew for the second compute().
+    std::array<std::vector<real>, D> rx;
+    std::array<const real*, D> rp;
+    for (int d = 0; d < D; ++d) rx[d].assign(x[d].rbegin(), x[d].rend()), rp[d] = rx[d].data();
+    b.compute(g, rp, n, "Binning::compute", by);
+    ASSERT_EQ(b.permutation().size(), n);
     test::with_threads(threads, [&] { b.compute(g, p, n, "Binning::compute", by); });
     // Oracle: std::stable_sort by linear cell (or nearest node) index.
     const bool nearest = by == Binning<D>::Key::nearest_node;
@@ -282,6 +289,7 @@ void check_binning(int threads, std::size_t n, const Grid<D>& g, typename Binnin
     std::vector<std::uint32_t> expect(n);
     std::iota(expect.begin(), expect.end(), 0u);
     std::stable_sort(expect.begin(), expect.end(), [&](auto a, auto c) { return key(a) < key(c); });
+    for (std::size_t k = 0; k < n; ++k) ASSERT_EQ(b.original_index(k), expect[k]) << "sorted particle " << k;
     ASSERT_TRUE(std::equal(expect.begin(), expect.end(), b.permutation().begin()));
     std::size_t covered = 0;
     for (auto t : b.tiles()) {
