@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 namespace pmf::kernels {
@@ -266,7 +267,14 @@ void m2p(std::string_view stencil, const M2PArgs<D>& a) {
     m2p(stencil, a, active_isa());
 }
 
+template <int D>
+bool m2p_gathers_scattered(std::string_view stencil, int ncomp, Isa isa) {
+    const int nodes = dispatch_stencil(stencil, []<class S>() { return stencil_nodes<S, D>; }, "m2p_gathers_scattered");
+    return isa == Isa::avx512 && std::is_same_v<real, double> && nodes * ncomp <= scatter_gather_nodes;
+}
+
 #define PMF_INSTANTIATE(D)                                                                                   \
+    template bool m2p_gathers_scattered<D>(std::string_view, int, Isa);                                    \
     template bool binning_pays<D>(std::string_view, int, const Grid<D>&, const std::array<const real*, D>&,    \
                                   std::size_t);                                                          \
     template void check_args<D>(std::string_view, const P2MArgs<D>&, std::string_view);                    \

@@ -781,6 +781,48 @@ PMF_INLINE void gather_spread(const M2PArgs<D>& args, const BatchLocation<A, S, 
     gather_at<A, s + SX>(args, aligned_rows, sp.first_node, u[0], rows, p);
 }
 
+/// Where M2P gathers a batch in scattered cells lane by lane (m2p_gathers_scattered): AVX-512,
+/// double, and a stencil of at most scatter_gather_nodes nodes (the components are checked at run
+/// time).
+template <class A, class S, int D>
+inline constexpr bool gathers_scattered = simd::is_avx512<A> && simd::real_is_double<A> &&
+                                          stencil_nodes<S, D> <= scatter_gather_nodes;
+
+/// W particles in any cells inside the domain (a batch that is neither a lattice nor a spread):
+/// each node of the stencil gathered for the W lanes at once (vgatherqpd),
+///   out_f[l] = Σ_{k,j} w_z,k[l] w_y,j[l] Σ_i w_x,i[l] · in_f[first_l + i + j·s_y + k·s_z],
+/// where the scalar path takes the particles one by one (a row load, a horizontal add and a store
+/// each).
+template <class A, class S, int D>
+PMF_INLINE void gather_scattered(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, std::size_t p) {
+    constexpr int s = S::support;
+    Batch<A> first(real(0)); // node offsets, exact in double below 2^53
+    for (int d = 0; d < D; ++d)
+        first = xsimd::fma(Batch<A>::load_aligned(l.cell[d]) - Batch<A>(real(S::shift)), Batch<A>(real(a.in.stride[d])),
+                           first);
+    const __m512i at = _mm512_cvttpd_epi64(first);
+    const std::ptrdiff_t sy = D > 1 ? a.in.stride[D > 1 ? 1 : 0] : 0, sz = D > 2 ? a.in.stride[D - 1] : 0;
+    for (int f = 0; f < a.ncomp; ++f) {
+        const real* const in = a.in.comp(f);
+        Batch<A> acc(real(0));
+        for (int k = 0; k < (D > 2 ? s : 1); ++k)
+            for (int j = 0; j < (D > 1 ? s : 1); ++j) {
+                const __m512i row = _mm512_add_epi64(at, _mm512_set1_epi64(std::int64_t(j * sy + k * sz)));
+                Batch<A> r(real(0));
+                simd::static_for<s>([&](auto ic) PMF_LAMBDA_INLINE {
+                    constexpr int i = decltype(ic)::value;
+                    const Batch<A> v = _mm512_i64gather_pd(_mm512_add_epi64(row, _mm512_set1_epi64(i)), in, sizeof(real));
+                    r = xsimd::fma(l.w[0][i], v, r);
+                });
+                Batch<A> wr(real(1));
+                if constexpr (D > 1) wr = l.w[1][j];
+                if constexpr (D > 2) wr *= l.w[2][k];
+                acc = xsimd::fma(wr, r, acc);
+            }
+        acc.store_unaligned(a.out[f] + p);
+    }
+}
+
 template <class A, class S, int D>
 std::size_t m2p_run(const M2PArgs<D>& a) {
     constexpr int W = width<A>;
@@ -814,6 +856,8 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
                 with_spread_x<A, S, D>(sp, [&](auto sx) PMF_LAMBDA_INLINE {
                     gather_spread<A, S, D, decltype(sx)::value>(a, l, aligned_rows, sp, p);
                 });
+            } else if (gathers_scattered<A, S, D> && l.in_domain && a.ncomp * stencil_nodes<S, D> <= scatter_gather_nodes) {
+                if constexpr (gathers_scattered<A, S, D>) gather_scattered(a, l, p);
             } else {
                 for (int k = 0; k < W; ++k) one(p + k);
                 one_by_one += W;

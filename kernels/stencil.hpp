@@ -170,6 +170,10 @@ inline constexpr int reach = S::shift > S::support - 1 - S::shift ? S::shift : S
 template <Stencil S>
 inline constexpr double cell_offset = S::centred ? 0.5 : 0.0;
 
+/// Mesh nodes a particle's footprint covers in D dimensions: support^D.
+template <Stencil S, int D>
+inline constexpr int stencil_nodes = D == 1 ? S::support : D == 2 ? S::support * S::support : S::support * S::support * S::support;
+
 /// Limited (non-oscillatory) Λ2 of Magni & Cottet 2012 as implemented in SCALES (KERNELS.md §3):
 /// M3 plus a limited anti-diffusive flux on each interface,
 ///   w_{-1} = ½(y−½)² − L₋,  w_0 = ¾ − y² + L₋ + L₊,  w_{+1} = ½(y+½)² − L₊,

@@ -300,9 +300,12 @@ void check_paths(const Grid<D>& g) {
                 EXPECT_LE(n[1], c.count());
                 if (layout == Layout::shuffled) {
                     // The counter counts: a shuffled set is nearly all scalar (measured: ≥ 99.2 %
-                    // on every ISA and stencil; PMF_PATHS=1 prints the counts).
+                    // on every ISA and stencil; PMF_PATHS=1 prints the counts), but for the M2P
+                    // that gathers its scattered batches, whose only particles one by one are
+                    // those of the set's tail (and the rare batch with a lane past a wall).
                     EXPECT_GE(n[0], c.count() * 9 / 10);
-                    EXPECT_GE(n[1], c.count() * 9 / 10);
+                    if (kernels::m2p_gathers_scattered<D>(s, 1, isa)) EXPECT_LE(n[1], W + c.count() / 100);
+                    else EXPECT_GE(n[1], c.count() * 9 / 10);
                     continue;
                 }
                 const bool bench_stencil = s == "cic" || s == "mp4" || s == "lambda42";
