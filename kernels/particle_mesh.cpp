@@ -267,14 +267,26 @@ void m2p(std::string_view stencil, const M2PArgs<D>& a) {
     m2p(stencil, a, active_isa());
 }
 
+namespace {
+template <int D>
+bool takes_scattered(std::string_view stencil, int ncomp, Isa isa, int most, std::string_view where) {
+    const int nodes = dispatch_stencil(stencil, []<class S>() { return stencil_nodes<S, D>; }, where);
+    return isa == Isa::avx512 && std::is_same_v<real, double> && nodes * ncomp <= most;
+}
+} // namespace
+
 template <int D>
 bool m2p_gathers_scattered(std::string_view stencil, int ncomp, Isa isa) {
-    const int nodes = dispatch_stencil(stencil, []<class S>() { return stencil_nodes<S, D>; }, "m2p_gathers_scattered");
-    return isa == Isa::avx512 && std::is_same_v<real, double> && nodes * ncomp <= scatter_gather_nodes;
+    return takes_scattered<D>(stencil, ncomp, isa, m2p_gather_nodes, "m2p_gathers_scattered");
+}
+template <int D>
+bool p2m_scatters_scattered(std::string_view stencil, int ncomp, Isa isa) {
+    return takes_scattered<D>(stencil, ncomp, isa, p2m_scatter_nodes, "p2m_scatters_scattered");
 }
 
 #define PMF_INSTANTIATE(D)                                                                                   \
     template bool m2p_gathers_scattered<D>(std::string_view, int, Isa);                                    \
+    template bool p2m_scatters_scattered<D>(std::string_view, int, Isa);                                   \
     template bool binning_pays<D>(std::string_view, int, const Grid<D>&, const std::array<const real*, D>&,    \
                                   std::size_t);                                                          \
     template void check_args<D>(std::string_view, const P2MArgs<D>&, std::string_view);                    \

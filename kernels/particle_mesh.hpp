@@ -105,13 +105,20 @@ bool binning_pays(std::string_view stencil, int ncomp, const Grid<D>& g,
 /// The tuned M2P takes a batch of particles in scattered cells (inside the domain, neither a
 /// lattice nor a spread: a set in random order that it does not bin) by gathering each stencil
 /// node for the W lanes at once (vgatherqpd), where the other ISAs take its particles one by one:
-/// on AVX-512 in double, for support^D · ncomp ≤ scatter_gather_nodes. One thread, same-run
-/// minima of 3, with PMF_BENCH_UNBINNED=1 (given order): m2p/2d/cic 9.35 → 5.30 ns, m2p/3d/cic
-/// 22.4 → 15.8, m2p3/2d/cic 39.8 → 30.5, m2p/2d/mp4 14.6 → 13.1; beyond it the gathers lose
-/// (m2p3/2d/mp4, 48 nodes: 65.9 → 95.4).
-inline constexpr int scatter_gather_nodes = 16;
+/// on AVX-512 in double, for support^D · ncomp ≤ m2p_gather_nodes. One thread, same-run minima of
+/// 3, with PMF_BENCH_UNBINNED=1 (given order): m2p/2d/cic 9.53 → 5.30 ns, m2p/3d/cic 23.5 → 16.2,
+/// m2p3/2d/cic 41.8 → 31.1, m2p/2d/mp4 14.7 → 13.0; beyond it the gathers lose (m2p3/2d/mp4, 48
+/// nodes: 65.9 → 95.4).
+inline constexpr int m2p_gather_nodes = 16;
 template <int D>
 bool m2p_gathers_scattered(std::string_view stencil, int ncomp, Isa isa);
+/// The same for the tuned P2M, by a gather, the contributions and a scatter (vscatterqpd) per
+/// node, for support^D · ncomp ≤ p2m_scatter_nodes, and where no two lanes of the batch share
+/// their first node (else one by one). Same runs: p2m/2d/cic 10.5 → 7.4 ns, p2m/3d/cic 26.4 →
+/// 22.3; p2m/2d/mp4 (16 nodes) lost, 15.5 → 20.5.
+inline constexpr int p2m_scatter_nodes = 8;
+template <int D>
+bool p2m_scatters_scattered(std::string_view stencil, int ncomp, Isa isa);
 
 /// Frees what the binned calls of the calling thread keep between calls: about (D + ncomp + 1)
 /// reals and 6 32-bit integers a particle, plus one integer a cell (128³, m2p3: 168 MiB).

@@ -323,6 +323,38 @@ PMF_INLINE void prefetch_streams(const std::array<const real*, D>& pos, const st
     }
 }
 
+/// Where P2M and M2P take a batch in scattered cells lane by lane, each stencil node for the W
+/// lanes at once (kernels::m2p_gathers_scattered, p2m_scatters_scattered): AVX-512, double; the
+/// bound on the nodes over the components is checked at run time.
+template <class A, class S, int D>
+inline constexpr bool gathers_scattered = simd::is_avx512<A> && simd::real_is_double<A> &&
+                                          stencil_nodes<S, D> <= m2p_gather_nodes;
+
+/// The lanes' first footprint nodes (offsets into a component of v), as 64-bit integers.
+template <class A, class S, int D, class V>
+PMF_INLINE __m512i first_nodes(const BatchLocation<A, S, D>& l, const V& v) {
+    Batch<A> first(real(0)); // exact in double below 2^53
+    for (int d = 0; d < D; ++d)
+        first = xsimd::fma(Batch<A>::load_aligned(l.cell[d]) - Batch<A>(real(S::shift)), Batch<A>(real(v.stride[d])), first);
+    return _mm512_cvttpd_epi64(first);
+}
+
+/// Calls f(offset of node (i, j, k) from the first, i, weight w_y,j·w_z,k) for every node of the footprint.
+template <class A, class S, int D, class V, class F>
+PMF_INLINE void for_each_stencil_node(const BatchLocation<A, S, D>& l, const V& v, F&& f) {
+    constexpr int s = S::support;
+    const std::ptrdiff_t sy = D > 1 ? v.stride[D > 1 ? 1 : 0] : 0, sz = D > 2 ? v.stride[D - 1] : 0;
+    for (int k = 0; k < (D > 2 ? s : 1); ++k)
+        for (int j = 0; j < (D > 1 ? s : 1); ++j) {
+            Batch<A> wr(real(1));
+            if constexpr (D > 1) wr = l.w[1][j];
+            if constexpr (D > 2) wr *= l.w[2][k];
+            simd::static_for<s>([&](auto ic) PMF_LAMBDA_INLINE {
+                f(std::int64_t(decltype(ic)::value + j * sy + k * sz), decltype(ic)::value, wr);
+            });
+        }
+}
+
 // ---------------------------------------------------------------------------------------------- P2M
 
 template <int D>
@@ -390,6 +422,29 @@ PMF_INLINE void deposit_spread(const P2MContext<D>& c, const BatchLocation<A, S,
             [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE { deposit_row<s + SX, A>(out + row, ux, wr); },
             &q);
     }
+}
+
+/// W particles in any cells inside the slab's band (a batch that is neither a lattice nor a
+/// spread), if no two lanes share their first node: each node of the stencil read for the W lanes
+/// by one gather, its contributions added and written back by one scatter,
+///   out_f[first_l + i + j·s_y + k·s_z] += q_f[l] w_x,i[l] w_y,j[l] w_z,k[l],
+/// node after node (the nodes that two lanes share are then updated by different scatters, in
+/// order). False, with nothing written, if two lanes share their first node: the lanes of one
+/// scatter would collide.
+template <class A, class S, int D>
+PMF_INLINE bool deposit_scattered(const P2MContext<D>& c, const BatchLocation<A, S, D>& l, std::size_t p) {
+    const __m512i at = first_nodes(l, c.a.out);
+    if (_mm512_test_epi64_mask(_mm512_conflict_epi64(at), _mm512_conflict_epi64(at)) != 0) return false;
+    for (int f = 0; f < c.a.ncomp; ++f) {
+        real* const out = c.a.out.comp(f);
+        const Batch<A> q = Batch<A>::load_unaligned(c.a.values[f] + p);
+        for_each_stencil_node(l, c.a.out, [&](std::int64_t o, int i, const Batch<A>& wr) PMF_LAMBDA_INLINE {
+            const __m512i at_node = _mm512_add_epi64(at, _mm512_set1_epi64(o));
+            const Batch<A> v = _mm512_i64gather_pd(at_node, out, sizeof(real));
+            _mm512_i64scatter_pd(out, at_node, xsimd::fma(l.w[0][i], Batch<A>(wr * q), v), sizeof(real));
+        });
+    }
+    return true;
 }
 
 /// q · w_k(y): the stencil's own form where it has one, else the weights times q.
@@ -591,6 +646,9 @@ void deposit_range(const P2MContext<D>& c, std::size_t b, std::size_t e, int sla
             with_spread_x<A, S, D>(sp, [&](auto sx) PMF_LAMBDA_INLINE {
                 deposit_spread<A, S, D, decltype(sx)::value>(c, l, sp, p, keep, f);
             });
+        } else if constexpr (gathers_scattered<A, S, D>) {
+            if (keep || f >= 0 || c.a.ncomp * stencil_nodes<S, D> > p2m_scatter_nodes || !deposit_scattered(c, l, p))
+                each_lane();
         } else {
             each_lane();
         }
@@ -781,44 +839,22 @@ PMF_INLINE void gather_spread(const M2PArgs<D>& args, const BatchLocation<A, S, 
     gather_at<A, s + SX>(args, aligned_rows, sp.first_node, u[0], rows, p);
 }
 
-/// Where M2P gathers a batch in scattered cells lane by lane (m2p_gathers_scattered): AVX-512,
-/// double, and a stencil of at most scatter_gather_nodes nodes (the components are checked at run
-/// time).
-template <class A, class S, int D>
-inline constexpr bool gathers_scattered = simd::is_avx512<A> && simd::real_is_double<A> &&
-                                          stencil_nodes<S, D> <= scatter_gather_nodes;
-
 /// W particles in any cells inside the domain (a batch that is neither a lattice nor a spread):
 /// each node of the stencil gathered for the W lanes at once (vgatherqpd),
-///   out_f[l] = Σ_{k,j} w_z,k[l] w_y,j[l] Σ_i w_x,i[l] · in_f[first_l + i + j·s_y + k·s_z],
+///   out_f[l] = Σ_{k,j} w_y,j[l] w_z,k[l] Σ_i w_x,i[l] · in_f[first_l + i + j·s_y + k·s_z],
 /// where the scalar path takes the particles one by one (a row load, a horizontal add and a store
 /// each).
 template <class A, class S, int D>
 PMF_INLINE void gather_scattered(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, std::size_t p) {
     constexpr int s = S::support;
-    Batch<A> first(real(0)); // node offsets, exact in double below 2^53
-    for (int d = 0; d < D; ++d)
-        first = xsimd::fma(Batch<A>::load_aligned(l.cell[d]) - Batch<A>(real(S::shift)), Batch<A>(real(a.in.stride[d])),
-                           first);
-    const __m512i at = _mm512_cvttpd_epi64(first);
-    const std::ptrdiff_t sy = D > 1 ? a.in.stride[D > 1 ? 1 : 0] : 0, sz = D > 2 ? a.in.stride[D - 1] : 0;
+    const __m512i at = first_nodes(l, a.in);
     for (int f = 0; f < a.ncomp; ++f) {
         const real* const in = a.in.comp(f);
-        Batch<A> acc(real(0));
-        for (int k = 0; k < (D > 2 ? s : 1); ++k)
-            for (int j = 0; j < (D > 1 ? s : 1); ++j) {
-                const __m512i row = _mm512_add_epi64(at, _mm512_set1_epi64(std::int64_t(j * sy + k * sz)));
-                Batch<A> r(real(0));
-                simd::static_for<s>([&](auto ic) PMF_LAMBDA_INLINE {
-                    constexpr int i = decltype(ic)::value;
-                    const Batch<A> v = _mm512_i64gather_pd(_mm512_add_epi64(row, _mm512_set1_epi64(i)), in, sizeof(real));
-                    r = xsimd::fma(l.w[0][i], v, r);
-                });
-                Batch<A> wr(real(1));
-                if constexpr (D > 1) wr = l.w[1][j];
-                if constexpr (D > 2) wr *= l.w[2][k];
-                acc = xsimd::fma(wr, r, acc);
-            }
+        Batch<A> acc(real(0)), r(real(0));
+        for_each_stencil_node(l, a.in, [&](std::int64_t o, int i, const Batch<A>& wr) PMF_LAMBDA_INLINE {
+            r = xsimd::fma(l.w[0][i], Batch<A>(_mm512_i64gather_pd(_mm512_add_epi64(at, _mm512_set1_epi64(o)), in, sizeof(real))), r);
+            if (i == s - 1) acc = xsimd::fma(wr, r, acc), r = Batch<A>(real(0));
+        });
         acc.store_unaligned(a.out[f] + p);
     }
 }
@@ -856,7 +892,7 @@ std::size_t m2p_run(const M2PArgs<D>& a) {
                 with_spread_x<A, S, D>(sp, [&](auto sx) PMF_LAMBDA_INLINE {
                     gather_spread<A, S, D, decltype(sx)::value>(a, l, aligned_rows, sp, p);
                 });
-            } else if (gathers_scattered<A, S, D> && l.in_domain && a.ncomp * stencil_nodes<S, D> <= scatter_gather_nodes) {
+            } else if (gathers_scattered<A, S, D> && l.in_domain && a.ncomp * stencil_nodes<S, D> <= m2p_gather_nodes) {
                 if constexpr (gathers_scattered<A, S, D>) gather_scattered(a, l, p);
             } else {
                 for (int k = 0; k < W; ++k) one(p + k);

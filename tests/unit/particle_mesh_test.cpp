@@ -300,10 +300,13 @@ void check_paths(const Grid<D>& g) {
                 EXPECT_LE(n[1], c.count());
                 if (layout == Layout::shuffled) {
                     // The counter counts: a shuffled set is nearly all scalar (measured: ≥ 99.2 %
-                    // on every ISA and stencil; PMF_PATHS=1 prints the counts), but for the M2P
-                    // that gathers its scattered batches, whose only particles one by one are
-                    // those of the set's tail (and the rare batch with a lane past a wall).
-                    EXPECT_GE(n[0], c.count() * 9 / 10);
+                    // on every ISA and stencil; PMF_PATHS=1 prints the counts), but where the
+                    // kernels gather (M2P) or scatter (P2M) its batches node by node: then only
+                    // the set's tail and the rare batch with a lane past a wall go one by one, and
+                    // in P2M the batches where two lanes share a first node (measured: 16 to 80 of
+                    // 5120 in 2D, 48 of 24576 in 3D).
+                    if (kernels::p2m_scatters_scattered<D>(s, 1, isa)) EXPECT_LE(n[0], W + c.count() / 20);
+                    else EXPECT_GE(n[0], c.count() * 9 / 10);
                     if (kernels::m2p_gathers_scattered<D>(s, 1, isa)) EXPECT_LE(n[1], W + c.count() / 100);
                     else EXPECT_GE(n[1], c.count() * 9 / 10);
                     continue;
