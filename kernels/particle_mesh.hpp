@@ -114,8 +114,9 @@ template <int D>
 bool m2p_gathers_scattered(std::string_view stencil, int ncomp, Isa isa);
 /// The same for the tuned P2M, by a gather, the contributions and a scatter (vscatterqpd) per
 /// node, for support^D · ncomp ≤ p2m_scatter_nodes, and where no two lanes of the batch share
-/// their first node (else one by one). Same runs: p2m/2d/cic 10.5 → 7.4 ns, p2m/3d/cic 26.4 →
-/// 22.3; p2m/2d/mp4 (16 nodes) lost, 15.5 → 20.5.
+/// their first node (else one by one). Same-run minima of 3, PMF_BENCH_UNBINNED=1: p2m/2d/cic
+/// 10.8 → 7.8 ns, p2m/3d/cic 29.3 → 23.5; built with the bound at 16, p2m/2d/mp4 lost (15.5 →
+/// 20.5).
 inline constexpr int p2m_scatter_nodes = 8;
 template <int D>
 bool p2m_scatters_scattered(std::string_view stencil, int ncomp, Isa isa);
