@@ -339,22 +339,6 @@ PMF_INLINE __m512i first_nodes(const BatchLocation<A, S, D>& l, const V& v) {
     return _mm512_cvttpd_epi64(first);
 }
 
-/// Calls f(offset of node (i, j, k) from the first, i, weight w_y,j·w_z,k) for every node of the footprint.
-template <class A, class S, int D, class V, class F>
-PMF_INLINE void for_each_stencil_node(const BatchLocation<A, S, D>& l, const V& v, F&& f) {
-    constexpr int s = S::support;
-    const std::ptrdiff_t sy = D > 1 ? v.stride[D > 1 ? 1 : 0] : 0, sz = D > 2 ? v.stride[D - 1] : 0;
-    for (int k = 0; k < (D > 2 ? s : 1); ++k)
-        for (int j = 0; j < (D > 1 ? s : 1); ++j) {
-            Batch<A> wr(real(1));
-            if constexpr (D > 1) wr = l.w[1][j];
-            if constexpr (D > 2) wr *= l.w[2][k];
-            simd::static_for<s>([&](auto ic) PMF_LAMBDA_INLINE {
-                f(std::int64_t(decltype(ic)::value + j * sy + k * sz), decltype(ic)::value, wr);
-            });
-        }
-}
-
 // ---------------------------------------------------------------------------------------------- P2M
 
 template <int D>
@@ -438,11 +422,17 @@ PMF_INLINE bool deposit_scattered(const P2MContext<D>& c, const BatchLocation<A,
     for (int f = 0; f < c.a.ncomp; ++f) {
         real* const out = c.a.out.comp(f);
         const Batch<A> q = Batch<A>::load_unaligned(c.a.values[f] + p);
-        for_each_stencil_node(l, c.a.out, [&](std::int64_t o, int i, const Batch<A>& wr) PMF_LAMBDA_INLINE {
-            const __m512i at_node = _mm512_add_epi64(at, _mm512_set1_epi64(o));
-            const Batch<A> v = _mm512_i64gather_pd(at_node, out, sizeof(real));
-            _mm512_i64scatter_pd(out, at_node, xsimd::fma(l.w[0][i], Batch<A>(wr * q), v), sizeof(real));
-        });
+        for_each_row<false>(
+            l, c.a.out,
+            [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE { // wr: w_y,j·w_z,k·q
+                simd::static_for<S::support>([&](auto ic) PMF_LAMBDA_INLINE {
+                    constexpr int i = decltype(ic)::value;
+                    const __m512i node = _mm512_add_epi64(at, _mm512_set1_epi64(std::int64_t(row + i)));
+                    const Batch<A> v = _mm512_i64gather_pd(node, out, sizeof(real));
+                    _mm512_i64scatter_pd(out, node, xsimd::fma(l.w[0][i], wr, v), sizeof(real));
+                });
+            },
+            &q);
     }
     return true;
 }
@@ -846,14 +836,18 @@ PMF_INLINE void gather_spread(const M2PArgs<D>& args, const BatchLocation<A, S, 
 /// each).
 template <class A, class S, int D>
 PMF_INLINE void gather_scattered(const M2PArgs<D>& a, const BatchLocation<A, S, D>& l, std::size_t p) {
-    constexpr int s = S::support;
     const __m512i at = first_nodes(l, a.in);
     for (int f = 0; f < a.ncomp; ++f) {
         const real* const in = a.in.comp(f);
-        Batch<A> acc(real(0)), r(real(0));
-        for_each_stencil_node(l, a.in, [&](std::int64_t o, int i, const Batch<A>& wr) PMF_LAMBDA_INLINE {
-            r = xsimd::fma(l.w[0][i], Batch<A>(_mm512_i64gather_pd(_mm512_add_epi64(at, _mm512_set1_epi64(o)), in, sizeof(real))), r);
-            if (i == s - 1) acc = xsimd::fma(wr, r, acc), r = Batch<A>(real(0));
+        Batch<A> acc(real(0));
+        for_each_row<false>(l, a.in, [&](std::ptrdiff_t row, const Batch<A>& wr) PMF_LAMBDA_INLINE {
+            Batch<A> r(real(0));
+            simd::static_for<S::support>([&](auto ic) PMF_LAMBDA_INLINE {
+                constexpr int i = decltype(ic)::value;
+                const __m512i node = _mm512_add_epi64(at, _mm512_set1_epi64(std::int64_t(row + i)));
+                r = xsimd::fma(l.w[0][i], Batch<A>(_mm512_i64gather_pd(node, in, sizeof(real))), r);
+            });
+            acc = xsimd::fma(wr, r, acc);
         });
         acc.store_unaligned(a.out[f] + p);
     }
